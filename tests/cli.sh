@@ -289,6 +289,8 @@ grep -q "^     1  .* scatter  " "$T/out" && ok || bad "stray: the top path at 3.
 grep -q "^mount: prescriptions/sct_2000mm_f10.mount.json$" "$T/out" && ok || bad "stray: sidecar not read"
 expect 0 "" "$PETZVAL" stray --no-mount --angles 0 --rays 2048 prescriptions/sct_2000mm_f10.zmx
 grep -q "^mount: none$" "$T/out" && ok || bad "stray --no-mount"
+expect 0 "" "$PETZVAL" stray --ring --angles 0 --rays 2048 "$W"
+grep -Eq "^0 +ring +[0-9]" "$T/out" && ok || bad "stray --ring: azimuth column: $(grep '^0 ' "$T/out")"
 expect 2 "petzval stray: option '--angles' needs angles from 0 to below 90 degrees, not '95'" \
 	"$PETZVAL" stray --angles 0,95 "$W"
 expect 2 "petzval stray: option '--error' needs a relative error between 0 and 1, not '2'" \

@@ -103,9 +103,13 @@ static void print_point_tables(const struct pz_pst *ps, const struct pz_pst_poin
 	double all = 0.0;
 	for (int c = 0; c < PZ_PST_NCLASS; c++)
 		all += t->det[c];
-	printf("\npaths at %g deg, azimuth %g deg%s: %d paths, detected %.6g of %lld source rays\n",
-	       p->angle_deg, p->azimuth_deg, ps->opts.azimuth_ring ? " (ring)" : "", t->n_path, all,
-	       t->rays);
+	char az[48];
+	if (ps->opts.azimuth_ring)
+		snprintf(az, sizeof az, "every azimuth (ring)");
+	else
+		snprintf(az, sizeof az, "azimuth %g deg", p->azimuth_deg);
+	printf("\npaths at %g deg, %s: %d paths, detected %.6g of %lld source rays\n", p->angle_deg, az,
+	       t->n_path, all, t->rays);
 	printf("  %4s  %-11s %-7s %9s %8s %-7s  %s\n", "rank", "PST", "share", "rays", "rel.err", "class",
 	       "events (M reflect, T refract, S scatter-r, D scatter-t, G ghost)");
 	int n = show > 0 && show < t->n_path ? show : t->n_path;
@@ -424,8 +428,13 @@ int cmd_stray(int argc, char **argv)
 			}
 			n_res++;
 			if (!lo.json) {
-				printf("%-8g %-8g %-12.4e %-11.3e %-8.4f %-11.4e %-11.4e %-11.4e %10lld %8.2f%s\n",
-				       p->angle_deg, po.azimuth_ring ? (double)NAN : p->azimuth_deg, p->pst, p->pst_err,
+				char azs[32];
+				if (po.azimuth_ring)
+					snprintf(azs, sizeof azs, "ring");
+				else
+					snprintf(azs, sizeof azs, "%g", p->azimuth_deg);
+				printf("%-8g %-8s %-12.4e %-11.3e %-8.4f %-11.4e %-11.4e %-11.4e %10lld %8.2f%s\n",
+				       p->angle_deg, azs, p->pst, p->pst_err,
 				       p->pst > 0 ? p->pst_err / p->pst : (double)NAN, p->pst_class[0], p->pst_class[1],
 				       p->pst_class[2], p->tally.rays, p->seconds,
 				       p->converged ? "" : " (not converged)");

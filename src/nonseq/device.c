@@ -10,16 +10,8 @@
 #include <string.h>
 
 #include "../core/alloc.h"
-#include "../lens/glass.h"
-
-/* CAD meshes come through src/io/mesh.h (assimp), written in parallel: mesh
- * parts are built when it is in the tree and skipped with a warning before. */
-#if defined(__has_include)
-#if __has_include("../io/mesh.h")
 #include "../io/mesh.h"
-#define HAVE_MESH 1
-#endif
-#endif
+#include "../lens/glass.h"
 
 #define MAT_DIELECTRIC "dielectric"
 #define MAT_MIRROR "mirror"
@@ -160,10 +152,9 @@ static void frame_rot_z(const struct pz_ns_frame *f, double deg, struct pz_ns_fr
 ** 0, 1 (an error in dl) or -1 (no memory).
 */
 static int add_mesh_part(struct pz_device *d, const struct pz_mount_part *mp,
-                         const struct pz_ns_frame *fr, const char *loc, size_t *cap_part,
+                         const struct pz_ns_frame *fr, size_t *cap_part,
                          size_t *cap_shape, struct pz_diag_list *dl)
 {
-#ifdef HAVE_MESH
 	struct pz_mesh mesh;
 	pz_mesh_init(&mesh);
 	if (!mp->file || pz_mesh_load(mp->file, mp->scale, &mesh, dl) != PZ_OK)
@@ -205,12 +196,6 @@ static int add_mesh_part(struct pz_device *d, const struct pz_mount_part *mp,
 	sh->mesh_nt = mesh.n_tri;
 	pz_mesh_release(&mesh);
 	return 0;
-#else
-	(void)d; (void)fr; (void)cap_part; (void)cap_shape;
-	pz_diag_add(dl, PZ_WARNING, PZ_ERR_ARG, loc, 0, 0,
-	            "mesh part '%s' skipped: this build has no mesh loader", mp->name);
-	return 0;
-#endif
 }
 
 static int build_mounts(struct pz_device *d, const struct pz_mount *m, size_t *cap_part,
@@ -232,7 +217,7 @@ static int build_mounts(struct pz_device *d, const struct pz_mount *m, size_t *c
 		struct pz_ns_frame fr;
 		surf_frame(d, mp->surface, &fr);
 		if (mp->type == PZ_MOUNT_MESH) {
-			int r = add_mesh_part(d, mp, &fr, loc, cap_part, cap_shape, dl);
+			int r = add_mesh_part(d, mp, &fr, cap_part, cap_shape, dl);
 			if (r < 0)
 				return -1;
 			bad |= r;

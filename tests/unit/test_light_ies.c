@@ -1,16 +1,8 @@
 /*
 ** An IES light: the flux emitted through pz_light_sample_emit equals the
 ** flux the reader integrates from the candela table (pz_ies_flux), and the
-** frame puts the nadir where light.h says. Built only when src/io/ies.h is
-** in the tree (it comes from another branch).
+** frame puts the nadir where light.h says.
 */
-#if defined(__has_include)
-#if __has_include("io/ies.h")
-#define HAVE_IES 1
-#endif
-#endif
-
-#ifdef HAVE_IES
 #include <criterion/criterion.h>
 #include <math.h>
 #include <string.h>
@@ -76,4 +68,3 @@ Test(light_ies, flux_equals_table)
 	cr_assert_float_eq(PZ_KM * y, 1000.0 / 9.0, 1e-6, "%.6f lux", PZ_KM * y);
 	pz_ies_free(ies);
 }
-#endif

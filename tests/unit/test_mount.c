@@ -237,13 +237,6 @@ Test(mount, part_on_missing_surface)
 	pz_mount_free(m);
 }
 
-#if defined(__has_include)
-#if __has_include("io/mesh.h")
-#define HAVE_MESH 1
-#endif
-#endif
-
-#ifdef HAVE_MESH
 #include <stdio.h>
 #include <stdlib.h>
 #include <unistd.h>
@@ -294,26 +287,3 @@ Test(mount, mesh_part)
 	remove(json);
 	rmdir(dir);
 }
-#else
-/* Without src/io/mesh.h a mesh part is skipped with a warning. */
-Test(mount, mesh_part_without_loader)
-{
-	static struct pz_glass_library *lib;
-	struct pz_mount *m;
-	char msg[256];
-	cr_assert_eq(parse(GOOD, &m, msg, sizeof msg), PZ_OK, "%s", msg);
-	struct pz_lens *L = double_gauss(&lib);
-	struct pz_device d;
-	struct pz_diag_list dl;
-	pz_diag_list_init(&dl);
-	cr_assert_eq(pz_device_build(&d, L, m, &dl), 0);
-	cr_assert_eq(dl.n, 1);
-	pz_diag_format(&dl.v[0], msg, sizeof msg);
-	cr_expect_str_eq(msg, "dir/lens.mount.json: /parts/4: warning: mesh part 'mesh 4' skipped: "
-	                      "this build has no mesh loader");
-	pz_device_release(&d);
-	pz_lens_free(L);
-	pz_mount_free(m);
-	pz_diag_list_release(&dl);
-}
-#endif

@@ -487,8 +487,20 @@ static int plot_ghosts(const struct pz_lens *L, const struct pz_ghost_result *r,
 	}
 	lo = floor(lo) - 0.5;
 	hi = ceil(hi) + 0.3;
-	hi += 0.8 * (hi - lo);    /* room for the legend and the list */
 	double nx = r->n_ghosts > 0 ? r->n_ghosts : 1;
+	/* Room above the stems: the legend (top left, down to 0.18 of the
+	 * height) clears the brightest stem, and the list of the 8 brightest
+	 * (from 0.55 of the width, down to 0.60 of the height) clears the
+	 * stems under it; the ranking falls, so the first stem under the list
+	 * is its tallest. */
+	double room = hi, list_hi = -INFINITY;
+	for (int g = (int)floor(0.55 * (nx + 1.0)) - 1; g < r->n_ghosts; g++)
+		if (g >= 0 && r->ghost[g].irradiance > 0.0)
+			list_hi = fmax(list_hi, log10(r->ghost[g].irradiance));
+	room = fmax(room, (hi - 0.18 * lo) / 0.82);
+	if (isfinite(list_hi))
+		room = fmax(room, (list_hi + 0.3 - 0.60 * lo) / 0.40);
+	hi = room;
 	snprintf(t, sizeof t, "%d ghosts of %d reflectors, ranked", r->n_ghosts, r->n_reflectors);
 	pz_plot_panel(p, 0.0, nx + 1.0, lo, hi, false, "rank",
 	              "log#d10#u peak irradiance / main image", t);
@@ -512,20 +524,40 @@ static int plot_ghosts(const struct pz_lens *L, const struct pz_ghost_result *r,
 		pz_plot_text(p, 0.55 * (nx + 1.0), hi - (0.19 + 0.05 * g) * (hi - lo), id);
 	}
 
-	/* Right: the sensor */
+	/* Right: the sensor, framed on the image circle and every circle drawn,
+	 * with a band above them for the legend (its lines run from 0.07 of the
+	 * height down by 0.06 each) */
 	double h = fabs(r->img_height);
 	for (int f = 0; f < r->n_fields; f++)
 		h = fmax(h, hypot(r->main[f].cx, r->main[f].cy));
 	if (!(h > 0.0))
 		h = 1.0;
-	double w = 1.35 * h;
-	double top = 1.9 * w;     /* the legend above the sensor */
+	double x0 = -h, x1 = h, y0 = -h, y1 = h;
+	for (int g = 0; g < r->n_ghosts && g < PLOT_TOP; g++)
+		for (int f = 0; f < r->n_fields; f++) {
+			const struct pz_ghost_field *F = &r->ghost[g].field[f];
+			if (!F->valid || !isfinite(F->geo))
+				continue;
+			x0 = fmin(x0, F->cx - F->geo);
+			x1 = fmax(x1, F->cx + F->geo);
+			y0 = fmin(y0, F->cy - F->geo);
+			y1 = fmax(y1, F->cy + F->geo);
+		}
+	double pad = 0.05 * fmax(x1 - x0, y1 - y0);
+	x0 -= pad;
+	x1 += pad;
+	y0 -= pad;
+	int n_leg = (r->n_ghosts < PLOT_TOP ? r->n_ghosts : PLOT_TOP) + 1;
+	double top = y0 + (y1 - y0) / (1.0 - (0.10 + 0.06 * n_leg));
+	double xc = 0.5 * (x0 + x1), span = fmax(x1 - x0, top - y0);   /* a square panel */
+	x0 = xc - 0.5 * span;
+	x1 = xc + 0.5 * span;
 	snprintf(t, sizeof t, "the %d brightest on the sensor, all fields",
 	         r->n_ghosts < PLOT_TOP ? r->n_ghosts : PLOT_TOP);
 	char xl[32], yl[32];
 	snprintf(xl, sizeof xl, "x (%s)", u);
 	snprintf(yl, sizeof yl, "y (%s)", u);
-	pz_plot_panel(p, -w, w, -w, top, true, xl, yl, t);
+	pz_plot_panel(p, x0, x1, y0, top, true, xl, yl, t);
 	double cx[721], cy[721];
 	for (int k = 0; k <= 720; k++) {
 		cx[k] = h * cos(k * M_PI / 360.0);
@@ -552,7 +584,7 @@ static int plot_ghosts(const struct pz_lens *L, const struct pz_ghost_result *r,
 	pz_plot_color(p, PZ_COLOR_BLACK);
 	for (int f = 0; f < r->n_fields; f++)
 		pz_plot_points(p, 1, &r->main[f].cx, &r->main[f].cy);
-	pz_plot_text(p, -0.97 * w, -0.95 * w, "dashed: image circle");
+	pz_plot_legend(p, n_leg - 1, PZ_COLOR_GREY, "dashed: image circle");
 	rc = pz_plot_close(p, &dl);
 	cli_print_diags(&dl);
 	pz_diag_list_release(&dl);

@@ -102,8 +102,13 @@ if [ -s "$T/ck" ]; then
 	# a checkpoint of another run is refused
 	"$PETZVAL" stray $SCT --angles 0,3.25 --rays 100000 --seed 2 --checkpoint "$T/ck" --resume \
 		>/dev/null 2>"$T/err"
-	[ $? -eq 1 ] && grep -qxF "$T/ck: error: the checkpoint belongs to another run (seed, rays or options differ)" "$T/err" &&
+	[ $? -eq 1 ] && grep -qxF "$T/ck: error: the checkpoint belongs to another run (lens, mount, seed, rays or options differ)" "$T/err" &&
 		ok || bad "another run's checkpoint: $(cat "$T/err")"
+	# and so is the same run without its mount: the mount file is part of the key
+	"$PETZVAL" stray $SCT --no-mount --angles 0,3.25 --rays 100000 --checkpoint "$T/ck" --resume \
+		>/dev/null 2>"$T/err"
+	[ $? -eq 1 ] && grep -qxF "$T/ck: error: the checkpoint belongs to another run (lens, mount, seed, rays or options differ)" "$T/err" &&
+		ok || bad "the checkpoint of the run with a mount taken without it: $(cat "$T/err")"
 else
 	bad "no checkpoint written before the kill"
 fi

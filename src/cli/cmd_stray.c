@@ -378,6 +378,7 @@ int cmd_stray(int argc, char **argv)
 		pz_lens_free(lens);
 		return status;
 	}
+	ro.mount = m ? mount_path : NULL;
 	if ((status = stray_report_run(&ro, &ps, &lo, angles, n_ang, az, n_az, &dl)) != CLI_NEXT) {
 		if (status)
 			cli_finish_diags(&lo, &dl);

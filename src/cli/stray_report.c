@@ -341,16 +341,21 @@ int stray_report_run(struct stray_report_opts *ro, struct pz_pst *ps, const stru
 		so.progress = progress_chunks;
 		so.progress_ud = ro;
 	}
-	/* the key: the lens file's bytes and the points (pz_pst_split_run adds the options) */
-	unsigned char *buf = NULL;
-	size_t len = 0;
-	struct pz_diag_list tmp;
-	pz_diag_list_init(&tmp);
+	/* the key: the bytes of the lens and mount files and the points
+	 * (pz_pst_split_run adds the options) */
 	so.key = PZ_CKPT_KEY_INIT;
-	if (pz_file_read(lo->path, &buf, &len, &tmp) == 0)
-		so.key = pz_ckpt_key(so.key, buf, len);
-	pz_free(buf);
-	pz_diag_list_release(&tmp);
+	const char *keyed[2] = { lo->path, ro->mount };
+	for (int k = 0; k < 2; k++) {
+		unsigned char *buf = NULL;
+		size_t len = 0;
+		struct pz_diag_list tmp;
+		pz_diag_list_init(&tmp);
+		if (keyed[k] && pz_file_read(keyed[k], &buf, &len, &tmp) == 0)
+			so.key = pz_ckpt_key(so.key, buf, len);
+		so.key = pz_ckpt_key(so.key, &k, sizeof k);   /* no mount differs from an empty one */
+		pz_free(buf);
+		pz_diag_list_release(&tmp);
+	}
 	struct pz_pst_point *out = pz_calloc((size_t)n_drv, sizeof *out);
 	if (!out) {
 		pz_free(pts);

@@ -21,6 +21,7 @@ struct stray_report_opts {
 	double cone;               /* --cone DEG: off-field cone half-angle (0: none) */
 	double field;              /* --field DEG: the field's half-angle (< 0: from the lens) */
 	const char *checkpoint;    /* --checkpoint FILE */
+	const char *mount;         /* the mount file read, or NULL: part of the checkpoint key */
 	double checkpoint_s;       /* --checkpoint-every S (default 60) */
 	bool resume;               /* --resume */
 	bool plan_only;            /* --plan: print the plan and stop */

@@ -106,7 +106,7 @@ int pz_ckpt_read(const char *path, uint64_t key, struct pz_fold *f, struct pz_di
 	if (k != key || n_chunks != f->n_chunks) {
 		pz_free(buf);
 		return fail(dl, path, PZ_ERR_RANGE,
-		            "the checkpoint belongs to another run (seed, rays or options differ)");
+		            "the checkpoint belongs to another run (lens, mount, seed, rays or options differ)");
 	}
 	st = PZ_OK;
 	if (next > n_chunks || n_pend > n_chunks - next || acc_len > (size_t)(r.end - r.p))

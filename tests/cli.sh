@@ -75,6 +75,12 @@ grep -q "symmetry rotational" "$T/out" && ok || bad "ies: symmetry not reported"
 expect 0 "" "$PETZVAL" ies --json examples/lamps/linear-suspended.ies
 grep -q '"flux_over_rated":' "$T/out" && grep -q '"symmetry":	"quadrant (0-90)"' "$T/out" && ok \
 	|| bad "ies --json lacks flux_over_rated or the symmetry"
+# the light output ratio: the same isotropic table on a lamp rated 8000 lm gives
+# 6283.19 / 8000 = 0.785398 (pi / 4)
+sed '9s/^1 -1 /1 8000 /' "$I/isotropic.ies" >"$T/rated.ies"
+expect 0 "" "$PETZVAL" ies --json "$T/rated.ies"
+grep -q '"flux_over_rated":	0.78539816' "$T/out" && grep -q '"rated_lm":	8000' "$T/out" && ok \
+	|| bad "ies: light output ratio of the rated isotropic lamp: $(grep rated "$T/out")"
 head -n 14 "$I/cosine.ies" >"$T/short.ies"
 expect 1 "$T/short.ies:14: error: candela table short: expected 19 values, read 10" \
 	"$PETZVAL" ies "$T/short.ies"

@@ -134,6 +134,12 @@ int cli_aim_mode(const struct cli_lens_opts *o);
 /* Its name for the reports: "off (paraxial entrance pupil)" etc. */
 const char *cli_aim_name(const struct cli_lens_opts *o, const struct pz_lens *lens);
 
+/* The process's glass library (loaded on first use: --glass-dir, then
+ * PETZVAL_GLASS_PATH, then the shipped catalogues; the catalogues' errors
+ * printed); status (may be NULL) gets EXIT_OK or the catalogues' failure. */
+struct pz_glass_library;
+struct pz_glass_library *cli_glass_library(const struct cli_lens_opts *o, int *status);
+
 /* Read the lens, resolve its glasses (catalogue directories: --glass-dir, then
  * PETZVAL_GLASS_PATH, then the shipped catalogues), print the diagnostics.
  * Returns the lens, or NULL with *status set to the exit status. */

@@ -46,6 +46,8 @@ static void help(FILE *f)
 	        "                    row J (0-based, top left)\n"
 	        "  --sampling S      lens model: 'pupil' (exit-pupil bound, default) or 'rear'\n"
 	        "                    (the whole rear surface: the plain Monte Carlo baseline)\n"
+	        "  --all-effects     device: trace every effect, also those no surface has\n"
+	        "                    (skipped by default; the image is the same)\n"
 	        "  --json            print the report as JSON\n"
 	        "  --glass-dir DIR   search DIR for .agf catalogues (repeatable)\n"
 	        "  -q, --quiet       do not print warnings\n");
@@ -234,6 +236,7 @@ int cmd_render(int argc, char **argv)
 	long long spp = -1, seed = -1;
 	double time_s = -1.0, preview_stops = 0.0, light_chunks = -1.0;
 	int crop[4] = { -1, -1, -1, -1 };
+	bool all_effects = false;
 	for (int i = 1; i < argc; i++) {
 		const char *a = argv[i], *v;
 		int rc;
@@ -273,6 +276,8 @@ int cmd_render(int argc, char **argv)
 				cli_error(CMD, "option '--light-chunks' must be a number above 0, at most 1e6, not '%s'", v);
 				return EXIT_USAGE;
 			}
+		} else if (strcmp(a, "--all-effects") == 0) {
+			all_effects = true;
 		} else if (strcmp(a, "--crop") == 0) {
 			char tail;
 			if (!(v = cli_value(CMD, argc, argv, &i, "I,J,NX,NY")))
@@ -364,6 +369,25 @@ int cmd_render(int argc, char **argv)
 			return st;
 		}
 	}
+	/* the scene's catalogue glasses, in the lens's GCAT order first */
+	bool any_glass = false;
+	for (size_t i = 0; i < s->n_materials; i++)
+		any_glass = any_glass || s->materials[i].glass;
+	if (any_glass) {
+		int gst;
+		const struct pz_glass_library *lib = cli_glass_library(&o, &gst);
+		pz_diag_list_init(&dl);
+		if (pz_scene_resolve_glass(s, lib, lens ? (const char (*)[40])lens->gcat : NULL,
+		                           lens ? lens->n_gcat : 0, &dl) > 0 || gst != EXIT_OK) {
+			cli_print_diags(&dl);
+			pz_diag_list_release(&dl);
+			if (lens)
+				pz_lens_free(lens);
+			pz_scene_free(s);
+			return gst != EXIT_OK ? gst : EXIT_INPUT;
+		}
+		pz_diag_list_release(&dl);
+	}
 	struct pz_world w;
 	pz_diag_list_init(&dl);
 	if (pz_world_from_scene(&w, s, lens, (enum pz_model)model, &dl)) {
@@ -390,6 +414,20 @@ int cmd_render(int argc, char **argv)
 	}
 	fprintf(stderr, "petzval render: model '%s' (%s)\n", pz_model_name(w.model),
 	        model_reason(s, lens, (enum pz_model)model, w.model));
+	/* the effects a device run traces and those it skips (world.h) */
+	char effects_s[600];
+	if (w.model == PZ_MODEL_DEVICE) {
+		pz_world_effects_report(&w.fx, effects_s, sizeof effects_s);
+		if (all_effects) {
+			size_t used = strlen(effects_s);
+			snprintf(effects_s + used, sizeof effects_s - used,
+			         "; every effect traced all the same (--all-effects)");
+		}
+		fprintf(stderr, "petzval render: device: %s\n", effects_s);
+	} else {
+		snprintf(effects_s, sizeof effects_s, "none: model '%s' has no device",
+		         pz_model_name(w.model));
+	}
 	/* each medium's estimator, for stderr and the EXR metadata */
 	char media_s[1024] = "";
 	for (int k = 0; k < w.n_media; k++) {
@@ -409,6 +447,7 @@ int cmd_render(int argc, char **argv)
 	ro.threads = threads > 0 ? threads : s->render.threads > 0 ? s->render.threads :
 	             ncpu > 0 ? (int)ncpu : 1;
 	ro.sampling = (enum pz_lens_sampling)sampling;
+	ro.all_effects = all_effects;
 	if (light_chunks > 0.0)
 		ro.lt_chunks_per_spp = light_chunks;
 	ro.cancel = &g_cancel;
@@ -451,6 +490,7 @@ int cmd_render(int argc, char **argv)
 		"scene", o.path,
 		"petzvalVersion", PZ_VERSION_STRING,
 		"media", w.n_media ? media_s : "none",
+		"effects", effects_s,
 	};
 	rc = write_outputs(out, preview, preview_layer, ghost_preview, preview_stops, &r, meta,
 	                   (int)(sizeof meta / sizeof *meta / 2), &dl);

@@ -269,6 +269,34 @@ static void warn_missing_catalogs(const struct pz_lens *lens, struct pz_glass_li
 			            lens->gcat[i]);
 }
 
+struct pz_glass_library *cli_glass_library(const struct cli_lens_opts *o, int *status)
+{
+	if (!glass_lib) {
+		/* the catalogues' own notes and warnings are about vendor data, not
+		 * about this lens: show their errors only, unless asked */
+		struct pz_diag_list cat;
+		pz_diag_list_init(&cat);
+		glass_lib = load_glass_library(o, &cat);
+		atexit(free_glass_lib);
+		for (size_t k = 0; k < cat.n; k++)
+			if (cat.v[k].level == PZ_ERROR || o->verbose) {
+				char line[600];
+				pz_diag_format(&cat.v[k], line, sizeof line);
+				fprintf(stderr, "%s\n", line);
+			}
+		/* an error printed is a failed run: a catalogue directory that
+		 * cannot be read (3), a catalogue with bad data (1) */
+		const struct pz_diag *ce = pz_diag_first_error(&cat);
+		if (ce)
+			glass_status = ce->code == PZ_ERR_IO || ce->code == PZ_ERR_NOMEM
+			               ? EXIT_SYSTEM : EXIT_INPUT;
+		pz_diag_list_release(&cat);
+	}
+	if (status)
+		*status = glass_status;
+	return glass_lib;
+}
+
 struct pz_lens *cli_load_lens(const char *cmd, const struct cli_lens_opts *o, int *status)
 {
 	struct pz_diag_list dl;
@@ -277,27 +305,7 @@ struct pz_lens *cli_load_lens(const char *cmd, const struct cli_lens_opts *o, in
 	struct pz_lens *lens = NULL;
 	int rc = pz_zmx_read_file(o->path, &zo, &lens, &dl);
 	if (rc == PZ_OK) {
-		if (!glass_lib) {
-			/* the catalogues' own notes and warnings are about vendor data, not
-			 * about this lens: show their errors only, unless asked */
-			struct pz_diag_list cat;
-			pz_diag_list_init(&cat);
-			glass_lib = load_glass_library(o, &cat);
-			atexit(free_glass_lib);
-			for (size_t k = 0; k < cat.n; k++)
-				if (cat.v[k].level == PZ_ERROR || o->verbose) {
-					char line[600];
-					pz_diag_format(&cat.v[k], line, sizeof line);
-					fprintf(stderr, "%s\n", line);
-				}
-			/* an error printed is a failed run: a catalogue directory that
-			 * cannot be read (3), a catalogue with bad data (1) */
-			const struct pz_diag *ce = pz_diag_first_error(&cat);
-			if (ce)
-				glass_status = ce->code == PZ_ERR_IO || ce->code == PZ_ERR_NOMEM
-				               ? EXIT_SYSTEM : EXIT_INPUT;
-			pz_diag_list_release(&cat);
-		}
+		cli_glass_library(o, NULL);
 		if (rc == PZ_OK)
 			warn_missing_catalogs(lens, glass_lib, &dl);
 		if (pz_lens_resolve_media(lens, glass_lib, &dl) > 0)

@@ -15,6 +15,7 @@
 
 #include "core/alloc.h"
 #include "core/file.h"
+#include "lens/glass.h"
 
 #define DEG (M_PI / 180.0)
 
@@ -1698,6 +1699,48 @@ int pz_scene_read_file(const char *path, struct pz_scene **out, struct pz_diag_l
 }
 
 /* ------------------------------------------------------------------ assets */
+
+int pz_scene_resolve_glass(struct pz_scene *s, const struct pz_glass_library *lib,
+                           const char (*gcat)[40], int n_gcat, struct pz_diag_list *dl)
+{
+	int missing = 0;
+	int n_cat = lib ? pz_glass_library_catalog_count(lib) : 0;
+	for (size_t i = 0; i < s->n_materials; i++) {
+		struct pz_scene_material *m = &s->materials[i];
+		m->glass_data = NULL;
+		if (!m->glass)
+			continue;
+		if (n_cat > 0)
+			m->glass_data = pz_glass_find(lib, m->glass, gcat, gcat ? n_gcat : 0, NULL);
+		if (m->glass_data && m->glass_data->usable)
+			continue;
+		/* the key's JSON pointer: /materials/<name, escaped>/glass */
+		char loc[512];
+		int k = snprintf(loc, sizeof loc, "%s: /materials/", s->name);
+		for (const char *c = m->name; *c && k >= 0 && (size_t)k + 3 < sizeof loc; c++) {
+			if (*c == '~' || *c == '/') {
+				loc[k++] = '~';
+				loc[k++] = *c == '~' ? '0' : '1';
+			} else {
+				loc[k++] = *c;
+			}
+		}
+		loc[k < 0 ? 0 : k] = '\0';
+		snprintf(loc + strlen(loc), sizeof loc - strlen(loc), "/glass");
+		if (m->glass_data)
+			pz_diag_add(dl, PZ_ERROR, PZ_ERR_GLASS, loc, 0, 0,
+			            "glass '%s' has a dispersion formula petzval cannot evaluate", m->glass);
+		else if (n_cat == 0)
+			pz_diag_add(dl, PZ_ERROR, PZ_ERR_GLASS, loc, 0, 0,
+			            "glass '%s' not found: no glass catalogue loaded", m->glass);
+		else
+			pz_diag_add(dl, PZ_ERROR, PZ_ERR_GLASS, loc, 0, 0,
+			            "glass '%s' is not in any of the %d loaded catalogues", m->glass, n_cat);
+		m->glass_data = NULL;
+		missing++;
+	}
+	return missing;
+}
 
 int pz_scene_load_assets(struct pz_scene *s, struct pz_diag_list *dl)
 {

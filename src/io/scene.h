@@ -24,6 +24,9 @@
 #include "core/diag.h"
 #include "io/mesh.h"
 
+struct pz_glass;          /* lens/glass.h */
+struct pz_glass_library;
+
 /* ---------------------------------------------------------------- materials */
 
 enum pz_scene_mat_kind {
@@ -44,6 +47,8 @@ struct pz_scene_material {
 	double n;              /* index of the far side (dielectric, coating, fixed; fixed
 	                        * defaults to 1); 0: see glass */
 	char *glass;           /* glass name for n (resolved with the lens's catalogues), or NULL */
+	const struct pz_glass *glass_data; /* that glass, set by pz_scene_resolve_glass
+	                        * (borrowed from its library), or NULL */
 	double n_layer;        /* coating layer index */
 	double design_um;      /* coating design wavelength (um) */
 	double abg_a, abg_b, abg_g;
@@ -242,6 +247,19 @@ int pz_scene_read_buffer(const void *buf, size_t n, const char *name, struct pz_
 /* Load every object's mesh (file or built-in shape) into world mm; PZ_OK or the first
  * error, each naming the object by its JSON pointer. */
 int pz_scene_load_assets(struct pz_scene *s, struct pz_diag_list *dl);
+
+/*
+** Look up the glass every material names ("glass") in lib: the catalogues
+** gcat names first, in order (the scene's lens's GCAT; may be NULL), then all
+** of lib in load order, case-insensitively, as a lens's glasses are
+** (pz_glass_find). Sets glass_data (borrowed from lib: lib must outlive the
+** scene's use). A name in no catalogue is an error naming the material's key,
+** "room.json: /materials/window/glass: error: glass 'N-BK8' is not in any of
+** the 20 loaded catalogues". lib may be NULL (no catalogue loaded). Returns
+** the number of glasses not found (0: all).
+*/
+int pz_scene_resolve_glass(struct pz_scene *s, const struct pz_glass_library *lib,
+                           const char (*gcat)[40], int n_gcat, struct pz_diag_list *dl);
 
 /* Index of the material or object called name, or -1. */
 long pz_scene_find_material(const struct pz_scene *s, const char *name);

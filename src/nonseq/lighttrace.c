@@ -33,7 +33,7 @@ static bool is_delta(const struct pz_light *l)
 bool pz_lt_needed(const struct pz_world *w)
 {
 	for (int i = 0; i < w->n_light; i++)
-		if (is_delta(&w->light[i]) || w->model == PZ_MODEL_DEVICE)
+		if (is_delta(&w->light[i]) || (w->model == PZ_MODEL_DEVICE && w->fx.ghosts))
 			return true;
 	return false;
 }
@@ -162,7 +162,7 @@ static int device_photon(const struct pz_world *w, const double o0[3], const dou
 			struct pz_bsdf_sample s;
 			bool lens_surf = ob->kind == PZ_NS_LENS_SURFACE, split = false;
 			struct pz_split sp;
-			if (lens_surf && b.n_refl < LT_SPLIT_REFL && top < LT_MAX_BRANCH &&
+			if (lens_surf && w->fx.split && b.n_refl < LT_SPLIT_REFL && top < LT_MAX_BRANCH &&
 			    (m->kind == PZ_MAT_DIELECTRIC || m->kind == PZ_MAT_FIXED ||
 			     m->kind == PZ_MAT_COATED)) {
 				pz_material_split(m, b.d, h.n, n1, n2, wave, &sp);
@@ -220,7 +220,9 @@ int pz_lt_image_photon(const struct pz_world *w, double wave, double inv_wpdf,
 		bool delta = is_delta(l);
 		double u[2] = { pz_path_rand(rng), pz_path_rand(rng) };
 		double ul[2] = { pz_path_rand(rng), pz_path_rand(rng) };
-		if (!delta && w->model != PZ_MODEL_DEVICE)
+		/* an area light's light-traced paths are ghosts (F, above): none
+		 * without a lens face that reflects (w->fx, world.h) */
+		if (!delta && (w->model != PZ_MODEL_DEVICE || !w->fx.ghosts))
 			continue;
 		double q[3], area, axis[3];
 		entrance_point(w, u, q, &area, axis);

@@ -73,7 +73,7 @@ struct pz_lt_splats {
 void pz_lt_splats_release(struct pz_lt_splats *s);
 
 /* True when the light tracer has anything to do in w (delta lights, or area
- * lights with a device). */
+ * lights with a device that has ghosts: w->fx.ghosts). */
 bool pz_lt_needed(const struct pz_world *w);
 
 /*

@@ -50,7 +50,7 @@ void pz_path_indices(const struct pz_world *w, const struct pz_ns_hit *h, double
 	}
 	const struct pz_ns_object *ob = pz_ns_object_get(w->sc, h->object);
 	if (ob && ob->material >= 0 && ob->material < w->n_mat) {
-		double n = w->mat_index[ob->material];
+		double n = pz_world_material_index(w, ob->material, wave_um);
 		if (h->side == PZ_NS_FRONT) {
 			*n1 = 1.0;
 			*n2 = n;
@@ -421,7 +421,8 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
 			struct pz_bsdf_sample s;
 			bool split = false;
 			struct pz_split sp;
-			if (dev && b.dev_events < w->split_depth && top + 1 < MAX_BRANCH &&
+			/* (w->fx.split false: no device object can split, world.h) */
+			if (dev && w->fx.split && b.dev_events < w->split_depth && top + 1 < MAX_BRANCH &&
 			    (m->kind == PZ_MAT_DIELECTRIC || m->kind == PZ_MAT_FIXED ||
 			     m->kind == PZ_MAT_COATED)) {
 				pz_material_split(m, b.d, h.n, n1, n2, wave_um, &sp);

@@ -297,6 +297,9 @@ int pz_render(const struct pz_world *w, const struct pz_render_opts *o, struct p
 	/* the device integrates over its whole rear opening (docs/paper.md,
 	 * model 3): light from mounts and housing arrives from outside the pupil */
 	c.wv.cam.sampling = w->model == PZ_MODEL_DEVICE ? PZ_SAMPLE_REAR : o->sampling;
+	/* the effects the world cannot produce are skipped (world.h), unless asked */
+	if (o->all_effects)
+		c.wv.fx.ghosts = c.wv.fx.split = true;
 	c.nx = w->sensor.nx;
 	c.ny = w->sensor.ny;
 	c.photometric = w->quantity == PZ_ILLUMINANCE;
@@ -327,6 +330,10 @@ int pz_render(const struct pz_world *w, const struct pz_render_opts *o, struct p
 	int nt = o->threads < 1 ? 1 : o->threads > 256 ? 256 : o->threads;
 	double t0 = pz_now_s(), last_pass_per_spp = 0.0;
 	uint64_t s_done = 0, chunks_total = 0;
+	/* chunk ids (random streams) issued: every chunk that ran, with image
+	 * photons or not, so that flux photons never repeat a stream; equal to
+	 * chunks_total whenever the light tracer has image photons to trace */
+	uint64_t chunk_ids = 0;
 	uint64_t spp = o->spp > 0 ? o->spp : 1;
 	struct pz_flux flux = { 0 };
 	int status = PZ_OK;
@@ -359,11 +366,11 @@ int pz_render(const struct pz_world *w, const struct pz_render_opts *o, struct p
 		int n_chunks = (int)ceil(o->lt_chunks_per_spp * (double)ns * mp);
 		if (n_chunks < 2)
 			n_chunks = 2;
-		if (!pz_lt_needed(w) && w->n_light == 0)
+		if (!pz_lt_needed(&c.wv) && w->n_light == 0)
 			n_chunks = 0;
 		c.s0 = s_done;
 		c.ns = ns;
-		c.c0 = chunks_total;
+		c.c0 = chunk_ids;
 		c.n_chunks = n_chunks;
 		c.chunks = pz_calloc(n_chunks > 0 ? (size_t)n_chunks : 1, sizeof *c.chunks);
 		if (!c.chunks) {
@@ -447,6 +454,7 @@ int pz_render(const struct pz_world *w, const struct pz_render_opts *o, struct p
 			pz_lt_splats_release(&co->splats);
 			if (co->photons > 0)
 				chunks_total++;
+			chunk_ids++;
 		}
 		pz_free(c.chunks);
 		c.chunks = NULL;

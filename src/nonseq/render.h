@@ -53,6 +53,9 @@ struct pz_render_opts {
 	int flux_photons;         /* flux photons per light chunk (default 256) */
 	enum pz_lens_sampling sampling; /* LENS: PUPIL (ray path) or REAR (baseline);
 	                                 * DEVICE always samples its whole rear opening */
+	bool all_effects;         /* DEVICE: trace every effect, even those no surface of the
+	                           * world has (w->fx, world.h: the skips never change the
+	                           * image; this is the check and the baseline of their cost) */
 	pz_render_progress_fn progress;
 	void *progress_ud;
 	atomic_int *cancel;       /* set non-zero to stop (Ctrl-C); may be NULL */

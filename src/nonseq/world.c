@@ -5,6 +5,7 @@
 #include "volume_path.h"
 
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -13,6 +14,7 @@
 #include "../fit/refocus.h"
 #include "../io/ies.h"
 #include "../io/scene.h"
+#include "../lens/glass.h"
 #include "../core/vec.h"
 #include "../seq/paraxial.h"
 
@@ -29,6 +31,7 @@ int pz_world_init(struct pz_world *w, struct pz_diag_list *dl)
 	w->split_depth = 2;
 	w->hero_waves = 1;
 	w->fill_medium = -1;
+	pz_world_effects_all(&w->fx);
 	pz_ns_frame_identity(&w->place);
 	w->sc = pz_ns_scene_new(0, dl);
 	return w->sc ? 0 : -1;
@@ -43,6 +46,7 @@ void pz_world_release(struct pz_world *w)
 	pz_free(w->light);
 	pz_free(w->mat);
 	pz_free(w->mat_index);
+	pz_free(w->mat_glass);
 	pz_free(w->light_cdf);
 	pz_free(w->obj_light);
 	pz_free(w->obj_scene);
@@ -159,9 +163,37 @@ int pz_world_add_material(struct pz_world *w, const struct pz_material *m)
 	    pz_grow((void **)&w->mat_index, &cap2, (size_t)w->n_mat + 1, sizeof *w->mat_index))
 		return -1;
 	w->cap_mat = (int)(cap < cap2 ? cap : cap2);
+	size_t cap3 = (size_t)w->cap_mat_glass;
+	if (pz_grow((void **)&w->mat_glass, &cap3, (size_t)w->n_mat + 1, sizeof *w->mat_glass))
+		return -1;
+	w->cap_mat_glass = (int)cap3;
 	w->mat[w->n_mat] = *m;
 	w->mat_index[w->n_mat] = 1.0;
+	w->mat_glass[w->n_mat] = NULL;
 	return w->n_mat++;
+}
+
+int pz_world_set_material_glass(struct pz_world *w, int k, const struct pz_glass *g)
+{
+	if (k < 0 || k >= w->n_mat)
+		return -1;
+	w->mat_glass[k] = g;
+	if (g)
+		w->mat_index[k] = pz_world_material_index(w, k, PZ_WAVE_D);
+	return 0;
+}
+
+double pz_world_material_index(const struct pz_world *w, int k, double wave_um)
+{
+	if (k < 0 || k >= w->n_mat)
+		return 1.0;
+	const struct pz_glass *g = w->mat_glass ? w->mat_glass[k] : NULL;
+	if (!g)
+		return w->mat_index[k];
+	/* the catalogue as listed (relative to air at Tref, 1 atm); where the
+	 * formula is undefined (NaN), its nd */
+	double n = pz_glass_index_raw(g, wave_um, NULL);
+	return isfinite(n) && n > 0.0 ? n : g->nd;
 }
 
 /* Record what object id is: a scene object (and the light it is) or not. */
@@ -312,10 +344,167 @@ int pz_world_set_camera(struct pz_world *w, struct pz_camera *c, const struct pz
 	return 0;
 }
 
+/* ---- the effects a device run traces ----------------------------------------- */
+
+void pz_world_effects_all(struct pz_world_effects *fx)
+{
+	memset(fx, 0, sizeof *fx);
+	fx->ghosts = fx->split = fx->scatter = fx->media = true;
+}
+
+/* Whether the two sides of optical face f have different indices anywhere in
+ * the sampled spectrum (17 wavelengths from lo to hi: two dispersion curves
+ * that agree at all of them are the same glass); an unknown index counts as
+ * a step. */
+static bool index_step(const struct pz_device *d, int f, double lo, double hi)
+{
+	for (int k = 0; k <= 16; k++) {
+		double wv = lo + (hi - lo) * k / 16.0;
+		double a = pz_device_index(d, f, PZ_NS_FRONT, wv), b = pz_device_index(d, f, PZ_NS_BACK, wv);
+		if (!(a == b))
+			return true;
+	}
+	return false;
+}
+
+/*
+** What one material can do on a device object, by the rules the tracers
+** apply (path.c, lighttrace.c): step says whether the indices on its two
+** sides differ (always false off the optical faces: pz_path_indices gives
+** 1 | 1 there). Conservative: "can" wherever a case is not ruled out.
+**   partial: reflects part of the light specularly at some incidence;
+**   tir:     reflects by total internal reflection (specular, fixed);
+**   split:   pz_material_split can give both a reflected and a refracted part;
+**   scatter: scatters diffusely.
+*/
+static void material_can(const struct pz_material *m, bool step, bool *partial, bool *tir,
+                         bool *split, bool *scatter)
+{
+	*partial = *tir = *split = *scatter = false;
+	switch (m->kind) {
+	case PZ_MAT_DIELECTRIC:
+		*partial = *tir = *split = step;
+		break;
+	case PZ_MAT_FIXED:
+		*partial = m->r > 0.0;
+		*tir = step && m->r + m->t > 0.0;
+		*split = m->r > 0.0 && m->t > 0.0;
+		break;
+	case PZ_MAT_COATED:
+		/* a thin film reflects even between equal indices */
+		*partial = *split = true;
+		*tir = step;
+		break;
+	case PZ_MAT_MIRROR:
+		*partial = m->r > 0.0;
+		break;
+	case PZ_MAT_LAMBERT:
+		*scatter = m->r > 0.0 || m->t > 0.0;
+		break;
+	case PZ_MAT_ABG:
+		*partial = m->r > 0.0;
+		*scatter = m->r > 0.0 && m->abg_a > 0.0;
+		break;
+	default:
+		break;
+	}
+}
+
+void pz_world_effects_find(const struct pz_world *w, struct pz_world_effects *fx)
+{
+	pz_world_effects_all(fx);
+	for (int i = 0; i < w->n_light; i++) {
+		enum pz_light_kind k = w->light[i].kind;
+		if (k == PZ_LIGHT_POINT || k == PZ_LIGHT_SPOT || k == PZ_LIGHT_GONIO)
+			fx->n_delta++;
+		else
+			fx->n_area++;
+	}
+	fx->n_media = w->n_media;
+	fx->media = w->n_media > 0;
+	if (w->model != PZ_MODEL_DEVICE || !w->has_device)
+		return;
+	int n_obj = pz_ns_object_count(w->sc);
+	for (int i = 0; i < n_obj && i < w->n_obj_map; i++) {
+		if (w->obj_scene[i] || i == w->sensor_object)
+			continue;
+		const struct pz_ns_object *ob = pz_ns_object_get(w->sc, i);
+		if (!ob || ob->material < 0 || ob->material >= w->n_mat)
+			continue;
+		bool lens = ob->kind == PZ_NS_LENS_SURFACE;
+		int f = lens ? pz_device_face_of_object(&w->dev, i) : -1;
+		bool step = f >= 0 && index_step(&w->dev, f, w->wave_lo, w->wave_hi);
+		bool partial, tir, split, scatter;
+		material_can(&w->mat[ob->material], step, &partial, &tir, &split, &scatter);
+		if (lens) {
+			fx->n_lens_faces++;
+			if (partial)
+				fx->n_reflect++;
+			else if (tir)
+				fx->n_tir++;
+		}
+		fx->n_split += split;
+		fx->n_scatter += scatter;
+	}
+	fx->ghosts = fx->n_reflect + fx->n_tir > 0;
+	fx->split = fx->n_split > 0;
+	fx->scatter = fx->n_scatter > 0;
+}
+
+static void cat(char *buf, size_t n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void cat(char *buf, size_t n, const char *fmt, ...)
+{
+	size_t used = strlen(buf);
+	if (used + 1 >= n)
+		return;
+	va_list ap;
+	va_start(ap, fmt);
+	vsnprintf(buf + used, n - used, fmt, ap);
+	va_end(ap);
+}
+
+static const char *plural(int k)
+{
+	return k == 1 ? "" : "s";
+}
+
+void pz_world_effects_report(const struct pz_world_effects *fx, char *buf, size_t n)
+{
+	if (n == 0)
+		return;
+	buf[0] = '\0';
+	if (fx->ghosts && fx->n_reflect > 0)
+		cat(buf, n, "ghosts (%d reflecting face%s)", fx->n_reflect, plural(fx->n_reflect));
+	else if (fx->ghosts && fx->n_tir > 0)
+		cat(buf, n, "ghosts (total internal reflection only, at %d face%s)", fx->n_tir,
+		    plural(fx->n_tir));
+	else if (fx->ghosts)
+		cat(buf, n, "ghosts");
+	else
+		cat(buf, n, "ghosts skipped: %s", fx->n_lens_faces ? "no lens face reflects"
+		                                                   : "no refracting lens face");
+	if (fx->n_area > 0)
+		cat(buf, n, ", ghost light tracing of %d area light%s%s", fx->n_area, plural(fx->n_area),
+		    fx->ghosts ? "" : " skipped: no ghost");
+	if (fx->split && fx->n_split > 0)
+		cat(buf, n, ", Fresnel splitting (%d surface%s)", fx->n_split, plural(fx->n_split));
+	else if (!fx->split)
+		cat(buf, n, ", Fresnel splitting skipped: no surface both reflects and refracts");
+	if (fx->scatter && fx->n_scatter > 0)
+		cat(buf, n, ", scatter (%d scattering part%s)", fx->n_scatter, plural(fx->n_scatter));
+	else if (!fx->scatter)
+		cat(buf, n, ", scatter skipped: no scattering surface");
+	if (fx->media)
+		cat(buf, n, ", media (%d)", fx->n_media);
+	else
+		cat(buf, n, ", media skipped: none in the scene");
+}
+
 int pz_world_commit(struct pz_world *w, struct pz_diag_list *dl)
 {
 	if (pz_ns_scene_commit(w->sc, dl))
 		return -1;
+	pz_world_effects_find(w, &w->fx);
 	if (w->n_light > 0) {
 		w->light_cdf = pz_malloc((size_t)w->n_light * sizeof *w->light_cdf);
 		if (!w->light_cdf)
@@ -395,7 +584,7 @@ static void scene_material(const struct pz_scene_material *sm, struct pz_materia
 		break;
 	case PZ_SMAT_DIELECTRIC:
 		pz_material_init_dielectric(m, sm->name);
-		/* a glass name is not looked up yet: 1.5 stands for it */
+		/* a named glass: its index at each wavelength (the caller sets it) */
 		*n_far = sm->n > 0.0 ? sm->n : 1.5;
 		break;
 	case PZ_SMAT_FIXED:
@@ -641,14 +830,29 @@ int pz_world_from_scene(struct pz_world *w, const struct pz_scene *s, const stru
 	w->max_depth = s->render.max_depth > 0 ? s->render.max_depth : 8;
 	w->rr_depth = s->render.roulette_depth > 0 ? s->render.roulette_depth : 3;
 	/* materials, in the scene's order (object material indices stay valid) */
+	bool dispersive = false;
 	for (size_t i = 0; i < s->n_materials; i++) {
+		const struct pz_scene_material *sm = &s->materials[i];
 		struct pz_material m;
 		double n;
-		scene_material(&s->materials[i], &m, &n);
+		scene_material(sm, &m, &n);
 		int k = pz_world_add_material(w, &m);
 		if (k < 0)
 			return -1;
 		w->mat_index[k] = n;
+		bool has_n = sm->kind == PZ_SMAT_DIELECTRIC || sm->kind == PZ_SMAT_FIXED ||
+		             sm->kind == PZ_SMAT_COATING;
+		if (has_n && sm->glass) {
+			if (!sm->glass_data) {
+				pz_diag_add(dl, PZ_ERROR, PZ_ERR_GLASS, s->name, 0, 0,
+				            "material '%s': glass '%s' was not looked up in a catalogue",
+				            sm->name, sm->glass);
+				return -1;
+			}
+			if (pz_world_set_material_glass(w, k, sm->glass_data))
+				return -1;
+			dispersive = true;
+		}
 	}
 	/* objects */
 	for (size_t i = 0; i < s->n_objects; i++) {
@@ -753,10 +957,12 @@ int pz_world_from_scene(struct pz_world *w, const struct pz_scene *s, const stru
 	if (w->spectral_media)
 		w->hero_waves = 1;   /* the path's free flights are those of waves[0] */
 	if (w->model == PZ_MODEL_IDEAL) {
-		/* the ideal lens does not disperse; a coating does */
+		/* the ideal lens does not disperse; a coating or a catalogue glass does */
 		for (int i = 0; i < w->n_mat; i++)
 			if (w->mat[i].kind == PZ_MAT_COATED)
 				w->hero_waves = 1;
+		if (dispersive)
+			w->hero_waves = 1;
 	}
 	return pz_world_commit(w, dl);
 }

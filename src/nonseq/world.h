@@ -25,6 +25,35 @@
 #include "sensor.h"
 
 struct pz_scene; /* io/scene.h */
+struct pz_glass; /* lens/glass.h */
+
+/*
+** What a device run can produce, from the materials of its objects
+** (pz_world_commit fills it; docs/paper.md, model 3). A run traces only the
+** effects some surface of the world has: without a lens face that can reflect
+** (partly, or by total internal reflection) no ghost exists, so area lights
+** are not light-traced (their light-traced paths are ghosts only,
+** lighttrace.h); without an object where a Fresnel split can branch, no
+** split is computed. Each skip leaves the image bit for bit what it would be
+** (the skipped work cannot add to it); pz_render_opts.all_effects turns the
+** skips off. The counts are for the report.
+*/
+struct pz_world_effects {
+	int n_lens_faces;     /* refracting lens faces (lens-surface objects) */
+	int n_reflect;        /* of them: those that reflect part of the light (an index
+	                       * step with Fresnel, a coating, a fixed, mirror or ABg
+	                       * material with R > 0) */
+	int n_tir;            /* of them: those that reflect only by total internal
+	                       * reflection (R = 0 but an index step) */
+	int n_split;          /* device objects where a Fresnel split can branch */
+	int n_scatter;        /* device objects of a scattering material (Lambert, ABg) */
+	int n_area, n_delta;  /* area and delta (point, spot, IES) lights */
+	int n_media;
+	bool ghosts;          /* a lens face can reflect: ghosts exist */
+	bool split;           /* Fresnel splitting of the first device events runs */
+	bool scatter;         /* a device object scatters */
+	bool media;           /* a participating medium exists */
+};
 
 enum pz_quantity { PZ_ILLUMINANCE = 0, PZ_IRRADIANCE };
 
@@ -32,7 +61,9 @@ struct pz_world {
 	struct pz_ns_scene *sc;
 	struct pz_material *mat;      /* owned table; objects index it */
 	double *mat_index;            /* per material: index of the far (back) side, 1 if none */
-	int n_mat, cap_mat;
+	const struct pz_glass **mat_glass; /* per material: the catalogue glass of the far
+	                               * side (borrowed), or NULL: mat_index then */
+	int n_mat, cap_mat, cap_mat_glass;
 	struct pz_light *light;       /* owned table (pz_light_release on each) */
 	int n_light, cap_light;
 	double *light_cdf;            /* light selection by luminous flux, n_light */
@@ -66,6 +97,7 @@ struct pz_world {
 	int split_depth;              /* DEVICE: Fresnel splitting at the first this many events */
 	/* what the scene contains, for the automatic model and to skip effects */
 	bool any_coating;
+	struct pz_world_effects fx;   /* set by pz_world_commit (before: every effect on) */
 	char lens_name[128];
 	void **owned;                 /* IES files to free */
 	int n_owned, cap_owned;
@@ -91,6 +123,13 @@ void pz_world_release(struct pz_world *w);
 
 /* Add a material (copied); its index, or -1. */
 int pz_world_add_material(struct pz_world *w, const struct pz_material *m);
+/* Make the far side of material k the catalogue glass g (borrowed: it must
+ * outlive w), for its index at every wavelength. 0 or -1. */
+int pz_world_set_material_glass(struct pz_world *w, int k, const struct pz_glass *g);
+/* The index of the far side of material k at wave_um: its glass's catalogue
+ * formula (relative to air at the glass's reference temperature, 1 atm: the
+ * catalogue as listed), else the fixed index; 1 out of range. */
+double pz_world_material_index(const struct pz_world *w, int k, double wave_um);
 /* Add a scene mesh object (world mm, nv vertices, nt triangles) with a
  * material; emit >= 0: it is area light number emit. Its object id, or -1. */
 int pz_world_add_mesh(struct pz_world *w, const char *name, const double *v, size_t nv,
@@ -110,11 +149,24 @@ int pz_world_set_camera(struct pz_world *w, struct pz_camera *c, const struct pz
                         const struct pz_sensor *s, const struct pz_mount *m,
                         struct pz_diag_list *dl);
 
-/* Build the BVH and the light-selection table. 0 or -1. */
+/* Build the BVH and the light-selection table, and find the effects the
+ * world can produce (w->fx, pz_world_effects_find). 0 or -1. */
 int pz_world_commit(struct pz_world *w, struct pz_diag_list *dl);
 
+/* The effects of w (see struct pz_world_effects) from its objects'
+ * materials, its device's indices over the sampled spectrum, its lights and
+ * media. For a model other than DEVICE only the light and media counts. */
+void pz_world_effects_find(const struct pz_world *w, struct pz_world_effects *fx);
+/* Every effect on (what a run without skips traces). */
+void pz_world_effects_all(struct pz_world_effects *fx);
+/* One line saying which effects a device run traces and which it skips and
+ * why, e.g. "ghosts (12 reflecting faces), scatter (9 scattering parts),
+ * media skipped: none in the scene". */
+void pz_world_effects_report(const struct pz_world_effects *fx, char *buf, size_t n);
+
 /*
-** The world of a scene file (assets loaded): materials, meshes, lights (IES
+** The world of a scene file (assets loaded; catalogue glasses looked up by
+** pz_scene_resolve_glass, else a material naming a glass is an error): materials, meshes, lights (IES
 ** files read), the camera of the model asked (AUTO: the least the scene
 ** needs, pz_world_auto_model; w->model says which), the sensor. lens: the
 ** scene's prescription read with its glasses resolved (borrowed; NULL when the

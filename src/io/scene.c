@@ -1735,7 +1735,7 @@ int pz_scene_resolve_glass(struct pz_scene *s, const struct pz_glass_library *li
 			            "glass '%s' not found: no glass catalogue loaded", m->glass);
 		else
 			pz_diag_add(dl, PZ_ERROR, PZ_ERR_GLASS, loc, 0, 0,
-			            "glass '%s' is not in any of the %d loaded catalogues", m->glass, n_cat);
+			            "glass '%s' is not in any loaded catalogue", m->glass);
 		m->glass_data = NULL;
 		missing++;
 	}

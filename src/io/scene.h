@@ -254,8 +254,8 @@ int pz_scene_load_assets(struct pz_scene *s, struct pz_diag_list *dl);
 ** of lib in load order, case-insensitively, as a lens's glasses are
 ** (pz_glass_find). Sets glass_data (borrowed from lib: lib must outlive the
 ** scene's use). A name in no catalogue is an error naming the material's key,
-** "room.json: /materials/window/glass: error: glass 'N-BK8' is not in any of
-** the 20 loaded catalogues". lib may be NULL (no catalogue loaded). Returns
+** "room.json: /materials/window/glass: error: glass 'N-BK8' is not in any
+** loaded catalogue". lib may be NULL (no catalogue loaded). Returns
 ** the number of glasses not found (0: all).
 */
 int pz_scene_resolve_glass(struct pz_scene *s, const struct pz_glass_library *lib,

@@ -306,6 +306,17 @@ int pz_world_set_camera(struct pz_world *w, struct pz_camera *c, const struct pz
 		return -1;
 	w->has_device = true;
 	w->front_ok = pz_device_front_disc(&w->dev, &w->front) == 0;
+	if (w->front_ok && w->front.face >= 0 && w->front.face < w->dev.n_face &&
+	    w->dev.face[w->front.face].mirror) {
+		/* the disc's axis points toward the image, i.e. after the surface: for a
+		 * first surface that is a mirror (a reflector) that is back toward the
+		 * scene; the light tracer wants the direction light arrives in */
+		double t = w->front.zmin;
+		for (int k = 0; k < 3; k++)
+			w->front.axis[k] = -w->front.axis[k];
+		w->front.zmin = -w->front.zmax;
+		w->front.zmax = -t;
+	}
 	if (w->front_ok) {
 		/* e1 = axis x t (t the x or y axis, whichever is farther from it), e2 = axis x e1 */
 		const double *a = w->front.axis;

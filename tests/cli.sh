@@ -385,6 +385,25 @@ if command -v exrheader >/dev/null 2>&1; then
 fi
 expect 1 "tests/data/render/wall-fog-bad.json: /media/0/albedo: error: expected a number in [0, 1], got 1.2" \
 	"$PETZVAL" render tests/data/render/wall-fog-bad.json -o "$T/x.exr"
+# a device run says which effects it traces and which it skips (a reflector
+# with black mounts: no ghost, no split, no scatter); --all-effects traces
+# them all and gives the same image (the same layer means)
+WH=tests/data/render/hubble-sky.json
+expect 0 "petzval render: device: ghosts skipped: no refracting lens face, ghost light tracing of 1 area light skipped: no ghost, Fresnel splitting skipped: no surface both reflects and refracts, scatter skipped: no scattering surface, media skipped: none in the scene" \
+	"$PETZVAL" render "$WH" -o "$T/h1.exr" --threads 1 --json
+grep -q '"light_chunks":[[:space:]]*0,' "$T/out" && ok || bad "the reflector's run traced light chunks"
+grep '"mean"' "$T/out" >"$T/h1.means"
+expect 0 "" "$PETZVAL" render "$WH" -o "$T/h2.exr" --threads 1 --json --all-effects
+grep -q '"light_chunks":[[:space:]]*0,' "$T/out" && bad "--all-effects traced no light chunk" || ok
+grep '"mean"' "$T/out" | cmp -s - "$T/h1.means" && ok || bad "--all-effects changed the image"
+if command -v exrheader >/dev/null 2>&1; then
+	exrheader "$T/h1.exr" 2>&1 | grep -q '^effects (type string): "ghosts skipped: no refracting lens face, ' \
+		&& ok || bad "EXR lacks the effects"
+fi
+# a scene glass by catalogue name; one no catalogue has is a located error
+expect 0 "" "$PETZVAL" render tests/data/render/wall-glass.json -o "$T/glass.exr" --threads 1
+expect 1 "tests/data/render/wall-glass-bad.json: /materials/window/glass: error: glass 'N-BK8' is not in any loaded catalogue" \
+	"$PETZVAL" render tests/data/render/wall-glass-bad.json -o "$T/x.exr"
 # Ctrl-C stops cleanly and writes what is done
 if command -v timeout >/dev/null 2>&1; then
 	timeout --preserve-status -s INT 3 "$PETZVAL" render "$W" -o "$T/int.exr" --spp 100000000 --threads 2 \

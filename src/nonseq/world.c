@@ -855,10 +855,11 @@ int pz_world_from_scene(struct pz_world *w, const struct pz_scene *s, const stru
 		             sm->kind == PZ_SMAT_COATING;
 		if (has_n && sm->glass) {
 			if (!sm->glass_data) {
-				pz_diag_add(dl, PZ_ERROR, PZ_ERR_GLASS, s->name, 0, 0,
-				            "material '%s': glass '%s' was not looked up in a catalogue",
-				            sm->name, sm->glass);
-				return -1;
+				/* a caller that did not look the glasses up (pz_scene_resolve_glass) */
+				pz_diag_add(dl, PZ_WARNING, PZ_ERR_GLASS, s->name, 0, 0,
+				            "material '%s': glass '%s' was not looked up in a catalogue: "
+				            "index %g", sm->name, sm->glass, n);
+				continue;
 			}
 			if (pz_world_set_material_glass(w, k, sm->glass_data))
 				return -1;

@@ -166,7 +166,8 @@ void pz_world_effects_report(const struct pz_world_effects *fx, char *buf, size_
 
 /*
 ** The world of a scene file (assets loaded; catalogue glasses looked up by
-** pz_scene_resolve_glass, else a material naming a glass is an error): materials, meshes, lights (IES
+** pz_scene_resolve_glass, else a material naming a glass has index 1.5, a
+** warning): materials, meshes, lights (IES
 ** files read), the camera of the model asked (AUTO: the least the scene
 ** needs, pz_world_auto_model; w->model says which), the sensor. lens: the
 ** scene's prescription read with its glasses resolved (borrowed; NULL when the

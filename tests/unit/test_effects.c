@@ -375,10 +375,19 @@ Test(effects, scene_glass_not_in_any_catalogue)
 	cr_assert_str_eq(line, "scene.json: /materials/window/glass: error: glass 'N-BK8' not "
 	                       "found: no glass catalogue loaded");
 	pz_diag_list_release(&dl);
-	/* unresolved, the world refuses it */
+	/* not looked up: index 1.5, said */
 	pz_diag_list_init(&dl);
 	struct pz_world w;
-	cr_assert_neq(pz_world_from_scene(&w, s, NULL, PZ_MODEL_AUTO, &dl), 0);
+	cr_assert_eq(pz_world_from_scene(&w, s, NULL, PZ_MODEL_AUTO, &dl), 0);
+	cr_assert_eq(dl.n_errors, 0);
+	cr_assert_eq(pz_world_material_index(&w, (int)pz_scene_find_material(s, "window"), 0.5), 1.5);
+	bool said = false;
+	for (size_t q = 0; q < dl.n; q++) {
+		pz_diag_format(&dl.v[q], line, sizeof line);
+		said = said || strcmp(line, "scene.json: warning: material 'window': glass 'N-BK8' was "
+		                            "not looked up in a catalogue: index 1.5") == 0;
+	}
+	cr_assert(said);
 	pz_world_release(&w);
 	pz_diag_list_release(&dl);
 	pz_scene_free(s);

@@ -36,7 +36,9 @@ struct pz_glass; /* lens/glass.h */
 ** lighttrace.h); without an object where a Fresnel split can branch, no
 ** split is computed. Each skip leaves the image bit for bit what it would be
 ** (the skipped work cannot add to it); pz_render_opts.all_effects turns the
-** skips off. The counts are for the report.
+** skips off. The counts are for the report. A caller that changes a
+** material after the commit in a way that adds an effect (a reflectance
+** where there was none) calls pz_world_effects_find again.
 */
 struct pz_world_effects {
 	int n_lens_faces;     /* refracting lens faces (lens-surface objects) */
@@ -178,8 +180,9 @@ int pz_world_from_scene(struct pz_world *w, const struct pz_scene *s, const stru
                         enum pz_model model, struct pz_diag_list *dl);
 
 /* The least model the scene needs: no prescription -> IDEAL; a prescription
- * with a mount file, coated surfaces (COAT) or scatter materials (Lambert,
- * ABg, coating) on objects -> DEVICE; else LENS. */
+ * with a mount file (mounts and their scatter materials) or coated surfaces
+ * (COAT) -> DEVICE; else LENS. (The scene's own materials, Lambert walls
+ * and the like, are the scene's, not the device's.) */
 enum pz_model pz_world_auto_model(const struct pz_scene *s, const struct pz_lens *lens);
 
 /* Point and direction, device frame <-> world. */

@@ -273,6 +273,11 @@ int pz_world_set_camera(struct pz_world *w, struct pz_camera *c, const struct pz
 	if (pz_device_build(&w->dev, w->cam.spec, m, dl))
 		return -1;
 	w->has_device = true;
+	int n0 = pz_ns_object_count(w->sc);
+	if (pz_device_add_to_scene(&w->dev, w->sc, &w->place, device_material, w, dl))
+		return -1;
+	/* after the device is placed: the front disc in world coordinates (its
+	 * frame composes the device's placement, set by pz_device_add_to_scene) */
 	w->front_ok = pz_device_front_disc(&w->dev, &w->front) == 0;
 	if (w->front_ok) {
 		/* e1 = axis x t (t the x or y axis, whichever is farther from it), e2 = axis x e1 */
@@ -289,9 +294,6 @@ int pz_world_set_camera(struct pz_world *w, struct pz_camera *c, const struct pz
 		e2[1] = a[2] * e1[0] - a[0] * e1[2];
 		e2[2] = a[0] * e1[1] - a[1] * e1[0];
 	}
-	int n0 = pz_ns_object_count(w->sc);
-	if (pz_device_add_to_scene(&w->dev, w->sc, &w->place, device_material, w, dl))
-		return -1;
 	int n1 = pz_ns_object_count(w->sc);
 	for (int i = n0; i < n1; i++)
 		if (map_object(w, i, false, -1) < 0)

@@ -31,6 +31,7 @@
 #include "lens/glass.h"
 #include "lens/zmx.h"
 #include "nonseq/lighttrace.h"
+#include "nonseq/render.h"
 #include "nonseq/world.h"
 #include "seq/aim.h"
 #include "seq/paraxial.h"
@@ -370,6 +371,186 @@ Test(ghost_render, dgauss_table_vs_light_tracer)
 	cr_assert(fabs(S[3].fy[0] / S[3].f[0] - gr.main[0].cy) <= 0.2, "main image y %.3f vs %.3f",
 	          S[3].fy[0] / S[3].f[0], gr.main[0].cy);
 	pz_ghost_result_release(&gf);
+	pz_ghost_result_release(&gr);
+	pz_diag_list_release(&dl);
+	pz_lens_free(L);
+	pz_glass_library_free(lib);
+}
+
+/*
+** The rendered ghost layer against the ghost table, through pz_render with
+** the camera placed in the world (rotated and moved, as a scene file places
+** it): the thick singlet of prescriptions/singlet_17mm_f4.zmx, its glass
+** made dispersionless (n = 1.5168 at every wavelength, so the spectral render
+** and the table's one wavelength see the same lens), R = 1 % at both surfaces
+** whatever the angle (the tracer's fixed material, the table's fixed
+** coating), a point lamp 100 m away at 12 deg (not 10 km: Embree decides a
+** triangle hit in float relative to the ray's origin, about 1 mm at 10 km,
+** which blurs the baffle's hole), a black baffle at z = -1 mm passing the
+** table's beam (the 4.25 mm entrance pupil on the front surface, the stop),
+** and a sensor larger than the ghost. The lens has one two-reflection ghost,
+** 1-2 (the 4-reflection ones carry R^2 = 1e-4 of it), so the ghost layer's
+** centroid must be the table's within 3 Monte Carlo errors (pixel errors
+** taken as independent) + 0.05 mm, and its RMS radius about it within 3 %
+** (the pixels' box, p / sqrt(12) per axis, removed; the table's 32-ring
+** hexapolar grid puts (N + 1) / (2 N) of the pupil's r^2 where a uniform disc
+** has 1/2, about 1.5 % on a radius that scales with the pupil). The ghost's
+** power relative to the main image and the main image's centroid must be the
+** table's too. With the light tracer's entrance disc in the device's frame
+** instead of the world's (the bug this catches), nothing reached the sensor.
+*/
+Test(ghost_render, singlet_rendered_layer_vs_table)
+{
+	struct pz_glass_library *lib;
+	struct pz_diag_list dl;
+	pz_diag_list_init(&dl);
+	struct pz_lens *L = NULL;
+	cr_assert_eq(pz_zmx_read_file("prescriptions/singlet_17mm_f4.zmx", NULL, &L, &dl), 0);
+	lib = pz_glass_library_new();
+	cr_assert_eq(pz_glass_library_add_dir(lib, "prescriptions/catalogs", &dl), 0);
+	L->surf[1].medium.kind = PZ_MEDIUM_MODEL;
+	L->surf[1].medium.nd = 1.5168;
+	L->surf[1].medium.vd = 1e12;
+	L->surf[1].medium.dpgf = 0.0;
+	cr_assert_eq(pz_lens_resolve_media(L, lib, &dl), 0);
+	const int fld = 1;
+	struct pz_field *F = &L->fields[fld];
+	F->x = 0.0;
+	F->y = 12.0;
+	F->vdx = F->vdy = F->vcx = F->vcy = F->van = 0.0;
+	double theta = F->y * M_PI / 180.0;
+	struct pz_ghost_opts go;
+	pz_ghost_opts_default(&go);
+	go.fields = &fld;
+	go.n_fields = 1;
+	go.rings = 32;
+	go.coating = PZ_COATING_FIXED;
+	go.fixed_r = 0.01;
+	struct pz_ghost_result gr;
+	cr_assert_eq(pz_ghosts_compute(L, &go, &gr, &dl), PZ_OK);
+	cr_assert_eq(gr.n_ghosts, 1);
+	const struct pz_ghost_field *G = &gr.ghost[0].field[0];
+	cr_assert(G->ok == G->traced && G->valid, "table: %zu of %zu rays", G->ok, G->traced);
+	cr_log_info("table: ghost %d-%d power %.5f at (%.3f, %.3f) rms %.3f; main at (%.3f, %.3f)",
+	            gr.ghost[0].i, gr.ghost[0].j, G->power, G->cx, G->cy, G->rms, gr.main[0].cx,
+	            gr.main[0].cy);
+
+	/* the camera's frame: device z along world +y, device y along world +z,
+	 * device x along world -x, moved to (100, 50, -30) mm */
+	struct pz_ns_frame place;
+	pz_ns_frame_identity(&place);
+	const double rot[9] = { -1, 0, 0, 0, 0, 1, 0, 1, 0 };
+	memcpy(place.rot, rot, sizeof rot);
+	place.org[0] = 100.0;
+	place.org[1] = 50.0;
+	place.org[2] = -30.0;
+	struct pz_world w;
+	cr_assert_eq(pz_world_init(&w, NULL), 0);
+	{
+		/* the baffle in the device frame at z = -1, its hole the pupil's
+		 * footprint there, placed in the world */
+		enum { NB = 128 };
+		static double v[2 * NB * 3];
+		static unsigned t[2 * NB * 3];
+		double rp = 0.5 * L->aper_value, cy = -tan(theta);
+		for (int k = 0; k < NB; k++) {
+			double a = 2.0 * M_PI * k / NB, pl[2][3] = {
+				{ rp * cos(a), cy + rp * sin(a), -1.0 },
+				{ 500.0 * cos(a), 500.0 * sin(a), -1.0 } };
+			for (int q = 0; q < 2; q++)
+				pz_ns_frame_point_to_world(&place, pl[q], v + 3 * (q * NB + k));
+		}
+		for (int k = 0; k < NB; k++) {
+			unsigned a = (unsigned)k, b = (unsigned)((k + 1) % NB), *q = t + 6 * k;
+			q[0] = a; q[1] = b; q[2] = NB + b;
+			q[3] = a; q[4] = NB + b; q[5] = NB + a;
+		}
+		struct pz_material m;
+		pz_material_init_absorber(&m, "baffle");
+		int mat = pz_world_add_material(&w, &m);
+		cr_assert_geq(mat, 0);
+		cr_assert_geq(pz_world_add_mesh(&w, "baffle", v, 2 * NB, t, 2 * NB, mat, -1), 0);
+	}
+	struct pz_light p;
+	pz_light_init(&p, PZ_LIGHT_POINT, "lamp");
+	const double D = 1e5, pl[3] = { 0.0, -D * sin(theta), -D * cos(theta) };
+	pz_ns_frame_point_to_world(&place, pl, p.pos);
+	p.unit = PZ_LIGHT_CANDELA;
+	p.value = 1e12;
+	pz_spectrum_init(&p.spectrum, PZ_SPECTRUM_E);
+	cr_assert_geq(pz_world_add_light(&w, &p, NULL), 0);
+	struct pz_camera c;
+	const double wv[1] = { L->waves[L->primary].um };
+	cr_assert_eq(pz_camera_init_lens(&c, PZ_MODEL_DEVICE, L, wv, 1, 30.0, NULL), PZ_OK);
+	struct pz_sensor s;
+	const int NPX = 120;
+	const double WMM = 36.0;
+	pz_sensor_init(&s, NPX, NPX, WMM, WMM, 0.0);
+	cr_assert_eq(pz_world_set_camera(&w, &c, &place, &s, NULL, NULL), 0);
+	cr_assert_eq(pz_world_commit(&w, NULL), 0);
+	for (int k = 0; k < w.n_mat; k++)
+		if (w.mat[k].kind == PZ_MAT_DIELECTRIC)
+			pz_material_init_fixed(&w.mat[k], "one percent", 0.01, 0.99);
+	struct pz_render_opts o;
+	pz_render_opts_default(&o);
+	o.spp = 1;
+	o.threads = 2;
+	o.lt_photons = 50000;
+	o.lt_chunks_per_spp = 16.0 / (NPX * NPX * 1e-6);
+	o.flux_photons = 16;
+	struct pz_render_result r;
+	cr_assert_eq(pz_render(&w, &o, &r, NULL), PZ_OK);
+	/* moments of the ghost and direct layers over the sensor */
+	double m0[2] = { 0 }, mx[2] = { 0 }, my[2] = { 0 }, mxx = 0, myy = 0;
+	for (int j = 0; j < NPX; j++)
+		for (int i = 0; i < NPX; i++) {
+			size_t q = (size_t)j * NPX + (size_t)i;
+			double x, y;
+			pz_sensor_point(&w.sensor, i, j, 0.5, 0.5, &x, &y);
+			for (int l = 0; l < 2; l++) {
+				double e = r.xyz[l == 0 ? PZ_LAYER_GHOST : PZ_LAYER_DIRECT][3 * q + 1];
+				m0[l] += e;
+				mx[l] += e * x;
+				my[l] += e * y;
+				if (l == 0) {
+					mxx += e * x * x;
+					myy += e * y * y;
+				}
+			}
+		}
+	cr_assert(m0[0] > 0.0 && m0[1] > 0.0, "ghost %g, direct %g lx summed", m0[0], m0[1]);
+	double cx = mx[0] / m0[0], cy = my[0] / m0[0];
+	double px = WMM / NPX;
+	double rms = sqrt(fmax(0.0, mxx / m0[0] - cx * cx + myy / m0[0] - cy * cy - px * px / 6.0));
+	/* the centroid's error: sum b / sum a with pixel errors independent */
+	double vx = 0, vy = 0;
+	for (int j = 0; j < NPX; j++)
+		for (int i = 0; i < NPX; i++) {
+			size_t q = (size_t)j * NPX + (size_t)i;
+			double x, y, e = r.err[PZ_LAYER_GHOST][q];
+			pz_sensor_point(&w.sensor, i, j, 0.5, 0.5, &x, &y);
+			vx += (x - cx) * (x - cx) * e * e;
+			vy += (y - cy) * (y - cy) * e * e;
+		}
+	double sx = sqrt(vx) / m0[0], sy = sqrt(vy) / m0[0];
+	double dx = mx[1] / m0[1], dy = my[1] / m0[1];
+	cr_log_info("render: ghost / direct %.5f, ghost at (%.3f, %.3f) +- (%.3f, %.3f) rms %.3f; "
+	            "direct at (%.3f, %.3f)", m0[0] / m0[1], cx, cy, sx, sy, rms, dx, dy);
+	/* the sensor's x runs opposite to the device's (pz_sensor_point), its y along it */
+	cr_assert(fabs(dy - gr.main[0].cy) < 0.1 && fabs(dx + gr.main[0].cx) < 0.1,
+	          "main image at (%.3f, %.3f), the table's (%.3f, %.3f)", dx, dy, -gr.main[0].cx,
+	          gr.main[0].cy);
+	cr_assert(fabs(cx + G->cx) <= 3.0 * sx + 0.05 && fabs(cy - G->cy) <= 3.0 * sy + 0.05,
+	          "ghost centroid (%.3f, %.3f) +- (%.3f, %.3f), the table's (%.3f, %.3f)", cx, cy, sx,
+	          sy, -G->cx, G->cy);
+	cr_assert(fabs(rms - G->rms) <= 0.03 * G->rms, "ghost rms radius %.3f, the table's %.3f", rms,
+	          G->rms);
+	/* and its power, R1 R2 = 1e-4 on both sides (the 4-reflection ghosts
+	 * add 1e-4 of it) */
+	cr_assert(fabs(m0[0] / m0[1] / G->power - 1.0) < 0.02, "ghost / direct %.5f, table %.5f",
+	          m0[0] / m0[1], G->power);
+	pz_render_result_release(&r);
+	pz_world_release(&w);
 	pz_ghost_result_release(&gr);
 	pz_diag_list_release(&dl);
 	pz_lens_free(L);

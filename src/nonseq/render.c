@@ -357,8 +357,12 @@ int pz_render(const struct pz_world *w, const struct pz_render_opts *o, struct p
 		/* Jobs of this pass */
 		double mp = (double)np / 1e6;
 		int n_chunks = (int)ceil(o->lt_chunks_per_spp * (double)ns * mp);
-		if (n_chunks < 2)
-			n_chunks = 2;
+		/* the light tracer's error is the spread of the chunk estimates:
+		 * with C chunks its z-score is a Student t of C - 1 degrees of
+		 * freedom, so C must not be small (2 chunks, a Cauchy z, gave a
+		 * tenth of the error as often as not) */
+		if (n_chunks < PZ_RENDER_MIN_CHUNKS)
+			n_chunks = PZ_RENDER_MIN_CHUNKS;
 		if (!pz_lt_needed(w) && w->n_light == 0)
 			n_chunks = 0;
 		c.s0 = s_done;

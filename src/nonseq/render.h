@@ -16,7 +16,8 @@
 ** until spp is reached, the time budget would be exceeded by the next pass
 ** (or is exceeded during one: the pixels then keep what they have), or it
 ** is cancelled (the same). Each pass has one job per band of rows and
-** lt_chunks_per_spp light chunks per sample per pixel.
+** lt_chunks_per_spp light chunks per sample per pixel (and megapixel), at
+** least PZ_RENDER_MIN_CHUNKS.
 **
 ** Layers and errors. Each layer (direct, ghost, scatter and their sum) is the
 ** backward mean per pixel plus the light-traced mean per pixel. Its standard
@@ -24,7 +25,12 @@
 ** light tracer's per-pixel second moment over chunks:
 **   se^2 = (S2 - S1^2 / n) / (n (n - 1)) + (F2 - F1^2 / C) / (C (C - 1)).
 ** The sum layer uses the second moments of the per-sample (per-chunk) sums,
-** so the correlation between layers is in it.
+** so the correlation between layers is in it. The chunks are independent
+** (each its own random streams and wavelength rotation), so their spread
+** describes the error of the light-traced mean even though the photons
+** within a chunk are stratified (wavelengths), which a per-photon variance
+** would not; the floor on the chunks of a pass keeps that spread's degrees
+** of freedom from being too few to trust.
 */
 #ifndef PZ_NONSEQ_RENDER_H
 #define PZ_NONSEQ_RENDER_H
@@ -49,7 +55,8 @@ struct pz_render_opts {
 	int lt_photons;           /* image photons per light chunk (default 4096) */
 	double lt_chunks_per_spp; /* light chunks per sample per pixel and megapixel
 	                           * (default 4): chunks of a pass =
-	                           * ceil(lt_chunks_per_spp spp_pass nx ny / 1e6), >= 2 */
+	                           * ceil(lt_chunks_per_spp spp_pass nx ny / 1e6),
+	                           * at least PZ_RENDER_MIN_CHUNKS */
 	int flux_photons;         /* flux photons per light chunk (default 256) */
 	enum pz_lens_sampling sampling; /* LENS: PUPIL (ray path) or REAR (baseline);
 	                                 * DEVICE always samples its whole rear opening */
@@ -58,6 +65,10 @@ struct pz_render_opts {
 	atomic_int *cancel;       /* set non-zero to stop (Ctrl-C); may be NULL */
 };
 void pz_render_opts_default(struct pz_render_opts *o);
+
+/* Light chunks of a pass at least: the chunks' spread is the light tracer's
+ * error (above), a Student t of chunks - 1 degrees of freedom. */
+#define PZ_RENDER_MIN_CHUNKS 16
 
 #define PZ_RENDER_LAYERS 4    /* direct, ghost, scatter, sum */
 const char *pz_render_layer_name(int layer);

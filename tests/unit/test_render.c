@@ -310,9 +310,11 @@ Test(render, furnace)
 ** the plate) T^2 sum_k (R1 R2)^k = T^2 R^2 / (1 - R^2), so on the sensor
 ** ghost / direct = R^2 / (1 - R^2).
 */
-Test(render, device_plate_ghost)
+/* The plate of index n, 4 mm thick, 10 mm clear radius, in front of a 24 mm
+ * sensor of 20 x 20 pixels 20 mm behind it, lit by a point lamp of 1e12 cd
+ * 10 km away on the axis (the lens is returned in *lens). */
+static void plate_world(struct pz_world *w_out, double n, struct pz_lens **lens)
 {
-	double n = 3.0;
 	struct pz_lens *L = pz_lens_new();
 	cr_assert_not_null(L);
 	pz_lens_set_defaults(L);
@@ -335,27 +337,36 @@ Test(render, device_plate_ghost)
 	L->index = pz_calloc(4, sizeof *L->index);
 	for (int i = 0; i < 4; i++)
 		L->index[i] = i == 1 ? n : 1.0;
-	struct pz_world w;
-	cr_assert_eq(pz_world_init(&w, NULL), 0);
+	struct pz_world *wp = w_out;
+	cr_assert_eq(pz_world_init(wp, NULL), 0);
 	struct pz_light p;
 	pz_light_init(&p, PZ_LIGHT_POINT, "lamp");
 	p.pos[2] = -1e7;
 	p.unit = PZ_LIGHT_CANDELA;
 	p.value = 1e12;
 	pz_spectrum_init(&p.spectrum, PZ_SPECTRUM_E);
-	cr_assert_geq(pz_world_add_light(&w, &p, NULL), 0);
+	cr_assert_geq(pz_world_add_light(wp, &p, NULL), 0);
 	struct pz_camera c;
 	const double wv[1] = { 0.55 };
 	cr_assert_eq(pz_camera_init_lens(&c, PZ_MODEL_DEVICE, L, wv, 1, 20.0, NULL), PZ_OK);
 	struct pz_sensor s;
 	pz_sensor_init(&s, 20, 20, 24.0, 24.0, 0.0);
-	cr_assert_eq(pz_world_set_camera(&w, &c, NULL, &s, NULL, NULL), 0);
-	cr_assert_eq(pz_world_commit(&w, NULL), 0);
+	cr_assert_eq(pz_world_set_camera(wp, &c, NULL, &s, NULL, NULL), 0);
+	cr_assert_eq(pz_world_commit(wp, NULL), 0);
+	*lens = L;
+}
+
+Test(render, device_plate_ghost)
+{
+	double n = 3.0;
+	struct pz_lens *L;
+	struct pz_world w;
+	plate_world(&w, n, &L);
 	struct pz_render_opts o;
 	pz_render_opts_default(&o);
 	o.spp = 1;
 	o.threads = 2;
-	o.lt_photons = 100000;
+	o.lt_photons = 12500;   /* x PZ_RENDER_MIN_CHUNKS chunks */
 	o.flux_photons = 64;
 	struct pz_render_result r;
 	cr_assert_eq(pz_render(&w, &o, &r, NULL), PZ_OK);
@@ -378,6 +389,63 @@ Test(render, device_plate_ghost)
 	cr_assert(fabs(r.xyz[0][3 * pc + 1] - E0) <= 3.0 * r.err[0][pc] + 1e-3 * E0,
 	          "direct %.6g lx (+- %.3g), I T^2 / d^2 %.6g lx", r.xyz[0][3 * pc + 1], r.err[0][pc], E0);
 	pz_render_result_release(&r);
+	pz_world_release(&w);
+	pz_lens_free(L);
+}
+
+/*
+** The light-traced layers' per-pixel errors are honest: on the plate (above)
+** every pixel inside its clear aperture has the same expected direct value,
+** E0 = I T^2 / d^2, and ghost value, E0 R^2 / (1 - R^2) (parallel beams), so
+** over 8 seeds x 2 layers x 64 pixels the z-scores (value - expected) /
+** error must look like a unit normal's: |z| < 2 for 88 % to 99 % of them (a
+** Student t of the 15 degrees of freedom of 16 chunks: 93.6 %; a binomial's
+** 3 sigma on 1024 is 2.3 %) and a mean z^2 within 0.75 to 1.45 (t_15:
+** 1.15). With the former floor of 2 chunks a pass (one degree of freedom: a
+** Cauchy z, 70 % within 2) a 90 deg turn of the entrance disc's basis moved
+** the centre pixel by 4.3 of its errors.
+*/
+Test(render, light_traced_errors_are_honest)
+{
+	double n = 3.0, R = (n - 1) / (n + 1) * ((n - 1) / (n + 1));
+	struct pz_lens *L;
+	struct pz_world w;
+	plate_world(&w, n, &L);
+	double E0 = 1e12 / (1e7 * 1e7 * 1e-6) * (1.0 - R) * (1.0 - R);
+	const double want[2] = { E0, E0 * R * R / (1.0 - R * R) };
+	const int layer[2] = { PZ_LAYER_DIRECT, PZ_LAYER_GHOST };
+	int within = 0, total = 0;
+	double z2 = 0.0;
+	for (uint64_t seed = 1; seed <= 8; seed++) {
+		struct pz_render_opts o;
+		pz_render_opts_default(&o);
+		o.spp = 1;
+		o.seed = seed;
+		o.threads = 2;
+		o.lt_photons = 2048;
+		o.flux_photons = 16;
+		struct pz_render_result r;
+		cr_assert_eq(pz_render(&w, &o, &r, NULL), PZ_OK);
+		cr_assert_geq(r.chunks_done, 16);
+		for (int l = 0; l < 2; l++)
+			for (int j = 6; j < 14; j++)
+				for (int i = 6; i < 14; i++) {
+					size_t p = (size_t)j * 20 + (size_t)i;
+					double v = r.xyz[layer[l]][3 * p + 1], e = r.err[layer[l]][p];
+					cr_assert(e > 0.0, "layer %d pixel (%d, %d): no error", layer[l], i, j);
+					double z = (v - want[l]) / e;
+					z2 += z * z;
+					within += fabs(z) < 2.0;
+					total++;
+				}
+		pz_render_result_release(&r);
+	}
+	double f = (double)within / total;
+	z2 /= total;
+	cr_log_info("light-traced errors: %d of %d within 2 errors (%.3f), mean z^2 %.3f", within,
+	            total, f, z2);
+	cr_assert(f >= 0.88 && f <= 0.99, "%.3f of the pixels within 2 errors", f);
+	cr_assert(z2 >= 0.75 && z2 <= 1.45, "mean z^2 %.3f", z2);
 	pz_world_release(&w);
 	pz_lens_free(L);
 }

@@ -7,7 +7,9 @@
 
 #include <math.h>
 #include <png.h>
+#include <stdbool.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "../core/alloc.h"
@@ -59,27 +61,10 @@ double pz_png_srgb(double v)
 	return v <= 0.0031308 ? 12.92 * v : 1.055 * pow(v, 1.0 / 2.4) - 0.055;
 }
 
-int pz_png_write_preview(const char *path, int nx, int ny, const float *rgb, double exposure,
-                         struct pz_diag_list *dl)
+/* Encode the 8-bit pixels px (freed here) as a PNG at path. */
+static int encode_write(const char *path, int nx, int ny, unsigned char *px,
+                        struct pz_diag_list *dl)
 {
-	if (nx < 1 || ny < 1 || !rgb || !(exposure >= 0) || !isfinite(exposure) ||
-	    (size_t)nx > SIZE_MAX / 3 / (size_t)ny) {
-		pz_diag_add(dl, PZ_ERROR, PZ_ERR_ARG, path, 0, 0,
-		            "png: bad image (%d by %d pixels, exposure %g)", nx, ny, exposure);
-		return PZ_ERR_ARG;
-	}
-	if (exposure == 0)
-		exposure = pz_png_auto_exposure(nx, ny, rgb);
-	size_t n = (size_t)nx * (size_t)ny * 3;
-	unsigned char *px = pz_malloc(n);
-	if (!px) {
-		pz_diag_add(dl, PZ_ERROR, PZ_ERR_NOMEM, path, 0, 0, "out of memory");
-		return PZ_ERR_NOMEM;
-	}
-	for (size_t i = 0; i < n; i++) {
-		double v = pz_png_srgb(pz_png_tone(exposure * (double)rgb[i]));
-		px[i] = (unsigned char)lround(255.0 * v);
-	}
 	png_image img;
 	memset(&img, 0, sizeof img);
 	img.version = PNG_IMAGE_VERSION;
@@ -103,6 +88,99 @@ int pz_png_write_preview(const char *path, int nx, int ny, const float *rgb, dou
 	pz_free(mem);
 	pz_free(px);
 	return rc;
+}
+
+static bool bad_image(const char *path, int nx, int ny, const float *rgb, double x,
+                      struct pz_diag_list *dl)
+{
+	if (nx < 1 || ny < 1 || !rgb || !(x >= 0) || !isfinite(x) ||
+	    (size_t)nx > SIZE_MAX / 3 / (size_t)ny) {
+		pz_diag_add(dl, PZ_ERROR, PZ_ERR_ARG, path, 0, 0,
+		            "png: bad image (%d by %d pixels, exposure %g)", nx, ny, x);
+		return true;
+	}
+	return false;
+}
+
+int pz_png_write_preview(const char *path, int nx, int ny, const float *rgb, double exposure,
+                         struct pz_diag_list *dl)
+{
+	if (bad_image(path, nx, ny, rgb, exposure, dl))
+		return PZ_ERR_ARG;
+	if (exposure == 0)
+		exposure = pz_png_auto_exposure(nx, ny, rgb);
+	size_t n = (size_t)nx * (size_t)ny * 3;
+	unsigned char *px = pz_malloc(n);
+	if (!px) {
+		pz_diag_add(dl, PZ_ERROR, PZ_ERR_NOMEM, path, 0, 0, "out of memory");
+		return PZ_ERR_NOMEM;
+	}
+	for (size_t i = 0; i < n; i++) {
+		double v = pz_png_srgb(pz_png_tone(exposure * (double)rgb[i]));
+		px[i] = (unsigned char)lround(255.0 * v);
+	}
+	return encode_write(path, nx, ny, px, dl);
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+	return x < y ? -1 : x > y;
+}
+
+/* The q-quantile (0..1) of the sorted v[0..n), linear between ranks. */
+static double quantile(const double *v, size_t n, double q)
+{
+	double r = q * (double)(n - 1);
+	size_t k = (size_t)r;
+	if (k + 1 >= n)
+		return v[n - 1];
+	return v[k] + (r - (double)k) * (v[k + 1] - v[k]);
+}
+
+int pz_png_write_stretch(const char *path, int nx, int ny, const float *rgb, double lo_q,
+                         double hi_q, double gain, struct pz_diag_list *dl)
+{
+	if (bad_image(path, nx, ny, rgb, gain, dl))
+		return PZ_ERR_ARG;
+	if (!(lo_q >= 0.0 && lo_q < hi_q && hi_q <= 1.0)) {
+		pz_diag_add(dl, PZ_ERROR, PZ_ERR_ARG, path, 0, 0,
+		            "png: bad quantiles %g and %g for the stretch", lo_q, hi_q);
+		return PZ_ERR_ARG;
+	}
+	size_t np = (size_t)nx * (size_t)ny, m = 0;
+	double *y = pz_malloc(np * sizeof *y), *ys = pz_malloc(np * sizeof *ys);
+	unsigned char *px = pz_malloc(np * 3);
+	if (!y || !ys || !px) {
+		pz_free(y);
+		pz_free(ys);
+		pz_free(px);
+		pz_diag_add(dl, PZ_ERROR, PZ_ERR_NOMEM, path, 0, 0, "out of memory");
+		return PZ_ERR_NOMEM;
+	}
+	for (size_t i = 0; i < np; i++) {
+		double L = luminance(rgb + 3 * i);
+		y[i] = isfinite(L) && L > 0.0 ? L : 0.0;
+		ys[m++] = y[i];
+	}
+	qsort(ys, m, sizeof *ys, cmp_double);
+	double lo = quantile(ys, m, lo_q), hi = quantile(ys, m, hi_q);
+	if (!(hi > lo))
+		hi = ys[m - 1] > lo ? ys[m - 1] : lo + 1.0;
+	hi = lo + (hi - lo) / (gain > 0.0 ? gain : 1.0);
+	for (size_t i = 0; i < np; i++) {
+		double v = (y[i] - lo) / (hi - lo);
+		v = v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v;
+		/* the luminance stretched, the colour kept */
+		double sc = y[i] > 0.0 ? v / y[i] : 0.0;
+		for (int k = 0; k < 3; k++) {
+			double c = (double)rgb[3 * i + (size_t)k] * sc;
+			px[3 * i + (size_t)k] = (unsigned char)lround(255.0 * pz_png_srgb(c > 0.0 && isfinite(c) ? c : 0.0));
+		}
+	}
+	pz_free(y);
+	pz_free(ys);
+	return encode_write(path, nx, ny, px, dl);
 }
 
 int pz_png_read_rgb8(const char *path, int *nx, int *ny, unsigned char **rgb,

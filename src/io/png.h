@@ -27,6 +27,18 @@ double pz_png_srgb(double linear);
 int pz_png_write_preview(const char *path, int nx, int ny, const float *rgb, double exposure,
                          struct pz_diag_list *dl);
 
+/* Write rgb as an 8-bit RGB PNG with its luminance stretched: the lo_q
+ * quantile of the pixels' luminance (Rec. 709 weights; NaN, negative and
+ * zero count as 0) maps to black, lo + (hi - lo) / gain (hi the hi_q
+ * quantile) to white, linearly in between, each pixel's colour kept (its
+ * channels scaled alike, clipped at 1) and sRGB-encoded. For a faint layer
+ * whose structure is a small contrast on a broad glow (the ghosts of a lens,
+ * many broad discs overlapping), which an exposure alone shows as a flat
+ * grey. 0 <= lo_q < hi_q <= 1, gain > 0 (2^stops); PZ_OK, PZ_ERR_ARG,
+ * PZ_ERR_IO or PZ_ERR_NOMEM. */
+int pz_png_write_stretch(const char *path, int nx, int ny, const float *rgb, double lo_q,
+                         double hi_q, double gain, struct pz_diag_list *dl);
+
 /* Read a PNG as 8-bit RGB (libpng converts other formats) into *rgb
  * (pz_malloc'd, nx * ny * 3 bytes, from the top row). For tests and tools. */
 int pz_png_read_rgb8(const char *path, int *nx, int *ny, unsigned char **rgb,

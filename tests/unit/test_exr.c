@@ -219,6 +219,47 @@ Test(png, gradient_is_monotone, .fini = cleanup)
 	pz_diag_list_release(&dl);
 }
 
+/* The stretch of the ghost preview on five pixels of luminance 0, 10, 20,
+ * 30, 40 (Rec. 709 weights sum to 1, so a grey v has luminance v), the one
+ * of 20 coloured (10, 10, r), r = (20 - 0.7874 * 10) / 0.2126 = 57.04 red:
+ * quantiles 0.25 and 0.75 are ranks 1 and 3, black at 10, white at 30;
+ * 20 maps to 0.5, sRGB 1.055 * 0.5^(1/2.4) - 0.055 = 0.73536, 255 * that =
+ * 187.5 -> 188 for a grey; the coloured pixel's channels scale by 0.5 / 20:
+ * green and blue 0.25, sRGB 0.53715 -> 137, red 1.43 clipped -> 255. With
+ * gain 2 the white point is 10 + 20 / 2 = 20. */
+Test(png, stretch_maps_the_quantiles, .fini = cleanup)
+{
+	float img[5 * 3] = { 0, 0, 0, 10, 10, 10, 20, 20, 20, 30, 30, 30, 40, 40, 40 };
+	struct pz_diag_list dl;
+	pz_diag_list_init(&dl);
+	const char *path = tmp_path("s.png");
+	int nx, ny;
+	unsigned char *px;
+	cr_assert_eq(pz_png_write_stretch(path, 5, 1, img, 0.25, 0.75, 1.0, &dl), PZ_OK);
+	cr_assert_eq(pz_png_read_rgb8(path, &nx, &ny, &px, &dl), PZ_OK);
+	const unsigned char want[5] = { 0, 0, 188, 255, 255 };
+	for (int i = 0; i < 5; i++)
+		for (int c = 0; c < 3; c++)
+			cr_assert_eq(px[3 * i + c], want[i], "pixel %d channel %d: %d", i, c, px[3 * i + c]);
+	pz_free(px);
+	img[6] = (float)((20.0 - 0.7874 * 10.0) / 0.2126);
+	img[7] = img[8] = 10.0f;
+	cr_assert_eq(pz_png_write_stretch(path, 5, 1, img, 0.25, 0.75, 1.0, &dl), PZ_OK);
+	cr_assert_eq(pz_png_read_rgb8(path, &nx, &ny, &px, &dl), PZ_OK);
+	cr_assert(px[6] == 255 && px[7] == 137 && px[8] == 137, "colour (%d, %d, %d)", px[6], px[7],
+	          px[8]);
+	pz_free(px);
+	cr_assert_eq(pz_png_write_stretch(path, 5, 1, img, 0.25, 0.75, 2.0, &dl), PZ_OK);
+	cr_assert_eq(pz_png_read_rgb8(path, &nx, &ny, &px, &dl), PZ_OK);
+	/* 10 black, 30 white, the coloured 20 at white: green 10 / 20 -> 188 */
+	cr_assert(px[3] == 0 && px[7] == 188 && px[9] == 255, "gain 2: %d %d %d", px[3], px[7], px[9]);
+	pz_free(px);
+	cr_assert_eq(dl.n_errors, 0);
+	/* quantiles out of order */
+	cr_assert_eq(pz_png_write_stretch(path, 5, 1, img, 0.5, 0.5, 1.0, &dl), PZ_ERR_ARG);
+	pz_diag_list_release(&dl);
+}
+
 /* Fail the n-th allocation for every n until the write succeeds: each failure
  * is an error with a message and leaves no file (leaks: make check). */
 static long countdown;

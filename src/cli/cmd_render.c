@@ -38,8 +38,8 @@ static void help(FILE *f)
 	        "  --preview FILE    a tone-mapped PNG of the sum layer\n"
 	        "  --preview-layer L the layer of the preview: 'sum' (default), 'direct',\n"
 	        "                    'ghost' or 'scatter', each at its own exposure\n"
-	        "  --ghost-preview FILE  also a PNG of the ghost layer alone, its luminance\n"
-	        "                    stretched from its 1st to its 99.5th percentile\n"
+	        "  --ghost-preview FILE  also a PNG of the ghost layer's luminance alone, in\n"
+	        "                    grey, stretched from its 1st to its 99.5th percentile\n"
 	        "  --preview-stops S the preview's exposure S stops above the automatic one\n"
 	        "  --light-chunks K  light-tracing chunks (4096 photons each) per sample per\n"
 	        "                    pixel and megapixel (default 4): more for ghosts\n"
@@ -112,8 +112,8 @@ static int layer_floats(const struct pz_render_result *r, int l, float **rgby, f
 
 /* Write the EXR, the PNG preview of layer preview_layer (NULL: none) at the
  * automatic exposure of its layer times 2^stops, and the one of the ghost
- * layer (NULL: none), its luminance stretched from the 1st to the 99.5th
- * percentile (the white point 2^stops lower). */
+ * layer (NULL: none), its luminance in grey stretched from the 1st to the
+ * 99.5th percentile (the white point 2^stops lower). */
 static int write_outputs(const char *out, const char *preview, int preview_layer,
                          const char *ghost_preview, double stops,
                          const struct pz_render_result *r, const char *const *meta, int n_meta,
@@ -147,11 +147,12 @@ static int write_outputs(const char *out, const char *preview, int preview_layer
 		}
 		for (size_t p = 0; p < np; p++)
 			for (int k = 0; k < 3; k++)
-				rgb[3 * p + (size_t)k] = rgby[pl[v]][4 * p + (size_t)k];
+				rgb[3 * p + (size_t)k] = rgby[pl[v]][4 * p + (size_t)(v == 1 ? 3 : k)];
 		if (v == 1) {
-			/* the ghost layer: a broad glow of overlapping ghosts whose edges
-			 * are small contrasts, stretched from its 1st to 99.5th
-			 * percentile of luminance */
+			/* the ghost layer's luminance (grey: its X and Z, one wavelength
+			 * a photon, are far noisier than Y), a broad glow of overlapping
+			 * ghosts whose edges are small contrasts, stretched from its 1st
+			 * to 99.5th percentile */
 			rc = pz_png_write_stretch(pv[v], r->nx, r->ny, rgb, 0.01, 0.995, exp2(stops), dl);
 		} else {
 			double e = pz_png_auto_exposure(r->nx, r->ny, rgb) * exp2(stops);

@@ -264,11 +264,21 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
                    const double *waves, int nw, struct pz_path_rng *rng, double *out,
                    struct pz_path_stats *st)
 {
+	pz_path_trace_sensor(w, o, d, weight, 0.0, waves, nw, rng, out, st);
+}
+
+void pz_path_trace_sensor(const struct pz_world *w, const double o[3], const double d[3],
+                          double weight, double cam_pdf, const double *waves, int nw,
+                          struct pz_path_rng *rng, double *out, struct pz_path_stats *st)
+{
 	double wave_um = waves[0];
 	struct branch stack[MAX_BRANCH];
 	int top = 0;
-	struct branch b0 = { .beta = weight, .prev_delta = true, .from = PZ_NS_FROM_NONE,
-	                     .med = w->fill_medium, .probe_d = INFINITY };
+	/* cam_pdf > 0: the first segment's emission is weighted against the
+	 * sensor's next-event estimate (path.h) */
+	struct branch b0 = { .beta = weight, .prev_delta = !(cam_pdf > 0.0), .prev_pdf = cam_pdf,
+	                     .from = PZ_NS_FROM_NONE, .med = w->fill_medium, .probe_d = INFINITY };
+	memcpy(b0.prev_p, o, sizeof b0.prev_p);
 	memcpy(b0.o, o, sizeof b0.o);
 	memcpy(b0.d, d, sizeof b0.d);
 	if (w->model == PZ_MODEL_DEVICE && w->sensor_object >= 0) {

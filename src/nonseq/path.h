@@ -64,6 +64,19 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
                    const double *waves, int nw, struct pz_path_rng *rng, double *out,
                    struct pz_path_stats *st);
 
+/*
+** pz_path_trace of a DEVICE camera ray from the sensor drawn with solid-angle
+** pdf cam_pdf (0: as pz_path_trace). An area light that the ray's first
+** segment reaches (a bare sensor seeing a lamp around the lens, no device
+** event) is weighted by the power heuristic against the next-event estimate
+** from the sensor point that the render adds (render.c), instead of taking
+** full weight: the camera ray alone finds a small lamp so seldom that each
+** find is a firefly.
+*/
+void pz_path_trace_sensor(const struct pz_world *w, const double o[3], const double d[3],
+                          double weight, double cam_pdf, const double *waves, int nw,
+                          struct pz_path_rng *rng, double *out, struct pz_path_stats *st);
+
 /* Nothing between p and the point at distance dist along unit d (the end
  * point's own surface, at dist, does not block). */
 bool pz_path_visible(const struct pz_world *w, const double p[3], const double d[3], double dist,

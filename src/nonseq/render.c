@@ -12,6 +12,7 @@
 #include "../core/clock.h"
 #include "../core/rng.h"
 #include "../core/spectrum.h"
+#include "../core/vec.h"
 
 static const char *const layer_names[PZ_RENDER_LAYERS] = { "direct", "ghost", "scatter", "sum" };
 
@@ -119,6 +120,64 @@ static int wave_node(const struct pz_world *w, double wave)
 	return j < 0 ? 0 : j >= n ? n - 1 : j;
 }
 
+/* The solid-angle pdf with which a DEVICE camera ray from the sensor point p
+ * (world) leaves along wi (world): the rear opening's disc (radius
+ * housing_r at rear_z, device frame) sampled uniformly, so t^2 / (cos area)
+ * where the ray crosses it, 0 elsewhere (pz_camera_ray: weight = cos / pdf). */
+static double sensor_ray_pdf(const struct pz_world *w, const double p[3], const double wi[3])
+{
+	const struct pz_camera *cam = &w->cam;
+	double pd[3], dd[3];
+	pz_world_to_device(w, p, wi, pd, dd);
+	double R = cam->housing_r, area = M_PI * R * R;
+	if (!(dd[2] < 0.0) || !(area > 0.0))
+		return 0.0;
+	double t = (cam->rear_z - pd[2]) / dd[2];
+	if (!(t > 0.0))
+		return 0.0;
+	double x = pd[0] + t * dd[0], y = pd[1] + t * dd[1];
+	return x * x + y * y <= R * R ? t * t / (-dd[2] * area) : 0.0;
+}
+
+/*
+** Next-event estimation from the sensor point p (world) of a DEVICE sample
+** to an area light at wave: the light a bare sensor sees around the lens,
+** unobstructed (no device event: the direct layer), weighted by the power
+** heuristic against the camera ray that reaches it (pz_path_trace_sensor).
+** Without it a small lamp beside the lens is found only by the rare camera
+** ray aimed at it, each such find a firefly (the double Gauss with a 2 cm
+** bulb at 5 m, 16 deg: 3 pixels of 2e5 lx in 8 samples a pixel). Delta
+** lights are not sampled (the light tracer's, lighttrace.h). Spectral
+** irradiance, W m^-2 um^-1.
+*/
+static double sensor_nee(const struct pz_world *w, const double p[3], double wave,
+                         struct pz_path_rng *rng, struct pz_path_stats *st)
+{
+	if (w->n_light == 0)
+		return 0.0;
+	double ps;
+	int l = pz_world_pick_light(w, pz_path_rand(rng), &ps);
+	double u[2] = { pz_path_rand(rng), pz_path_rand(rng) };
+	struct pz_light_li s;
+	if (l < 0 || pz_light_sample_li(&w->light[l], p, wave, u, &s) != 0 || !(s.li > 0.0) ||
+	    s.delta || !(s.pdf > 0.0))
+		return 0.0;
+	double cs = -pz_dot3(s.wi, w->sensor_normal);   /* the sensor faces -normal, the lens */
+	if (!(cs > 0.0))
+		return 0.0;
+	struct pz_ns_from fr = PZ_NS_FROM_NONE;
+	fr.face = w->sensor_face;
+	fr.side = pz_dot3(s.wi, w->sensor_normal) > 0.0 ? PZ_NS_FRONT : PZ_NS_BACK;
+	st->nee++;
+	if (!pz_path_visible(w, p, s.wi, s.dist_mm, &fr))
+		return 0.0;
+	double pl = ps * s.pdf, pc = sensor_ray_pdf(w, p, s.wi);
+	double g = s.li * cs / pl * (pl * pl / (pl * pl + pc * pc));
+	if (w->fill_medium >= 0)
+		g *= pz_pmedium_transmittance(&w->media[w->fill_medium], wave, s.dist_mm);
+	return g;
+}
+
 /*
 ** One band of rows for the samples of the pass. A sample carries nw
 ** wavelengths (stratified over the spectrum, pz_spectrum_sample_waves): the
@@ -187,6 +246,16 @@ static void run_tile(struct ctx *c, int tile)
 				struct pz_path_rng rng = { c->o->seed, (pix << 32) | (s & 0xffffffffu), 0 };
 				for (int q = 0; q < nr; q++) {
 					const struct pz_cam_ray *rq = &r[k * (size_t)nr + (size_t)q];
+					bool from_sensor = w->model == PZ_MODEL_DEVICE && w->sensor_object >= 0;
+					if (from_sensor) {
+						/* the sensor point's own next-event estimate, whatever
+						 * the camera ray */
+						size_t kq = k * (size_t)nr + (size_t)q;
+						const double sp[3] = { x[kq], y[kq], w->cam.sensor_z }, z[3] = { 0, 0, 1 };
+						double ps[3], zs[3];
+						pz_world_to_world(w, sp, z, ps, zs);
+						e[PZ_LAYER_DIRECT * nw + q] += sensor_nee(w, ps, wk[q], &rng, st);
+					}
 					if (!(rq->weight > 0.0))
 						continue;
 					double o[3], d[3], eq[NL * PZ_PATH_MAXW] = { 0 };
@@ -195,9 +264,15 @@ static void run_tile(struct ctx *c, int tile)
 						pz_path_trace(w, o, d, rq->weight, wk, nw, &rng, e, st);
 						continue;
 					}
-					pz_path_trace(w, o, d, rq->weight, wk + q, 1, &rng, eq, st);
+					if (from_sensor) {
+						/* the camera ray's pdf for the MIS weights */
+						double cam_pdf = fabs(rq->d[2]) / rq->weight;
+						pz_path_trace_sensor(w, o, d, rq->weight, cam_pdf, wk + q, 1, &rng, eq, st);
+					} else {
+						pz_path_trace(w, o, d, rq->weight, wk + q, 1, &rng, eq, st);
+					}
 					for (int l = 0; l < NL; l++)
-						e[l * nw + q] = eq[l];
+						e[l * nw + q] += eq[l];
 				}
 				double ysum = 0.0, col[NL][3] = { { 0 } };
 				for (int q = 0; q < nw; q++) {

@@ -450,6 +450,101 @@ Test(render, light_traced_errors_are_honest)
 	pz_lens_free(L);
 }
 
+/*
+** A lamp that the bare sensor sees around the lens (the device has no barrel
+** or housing): a 10 x 10 mm Lambertian square of luminance L facing the
+** sensor's centre from 500 mm at 70 deg off the axis, beside the plate of
+** the tests above. Where a pixel's line of sight to it passes outside the
+** plate (its rim, r = 10 mm, at z = 4 mm) and its stop plate (out to the
+** default housing, r = 12 mm, at z = 0), the direct layer is
+** E = L A cos(lamp) cos(sensor) / d^2 (to (a / d)^2 = 4e-4 of the small
+** source's own angle), found by the sensor's next-event estimate: the
+** camera rays sample the rear opening only, which the lamp is far outside
+** (before that estimate the layer was 0 there), and where a lamp is inside
+** that cone but beside the lens (the double Gauss's 16 deg lamp) they found
+** it so seldom that each find was a firefly. Asserted: every such pixel
+** within 4 errors of E (its error is the spectral sampling's, the lamp's
+** point hardly matters), and their mean value / E within 3 errors + 1e-3 of
+** 1, that error under 3 % at 16 samples of 4 wavelengths.
+*/
+Test(render, sensor_sees_a_lamp_beside_the_lens)
+{
+	struct pz_lens *L;
+	struct pz_world w;
+	plate_world(&w, 1.5, &L);
+	pz_world_release(&w);
+	/* the same world without the point lamp, with the square */
+	cr_assert_eq(pz_world_init(&w, NULL), 0);
+	const double th = 70.0 * M_PI / 180.0, D = 500.0, lum = 1000.0, a = 10.0;
+	const double zs = 10.0;                        /* the sensor plane (4 + 6 mm) */
+	const double dir[3] = { sin(th), 0.0, -cos(th) };
+	struct pz_light l;
+	pz_light_init(&l, PZ_LIGHT_RECT, "square");
+	for (int k = 0; k < 3; k++)
+		l.pos[k] = (k == 2 ? zs : 0.0) + D * dir[k];
+	const double ax[3] = { -dir[0], -dir[1], -dir[2] }, rx[3] = { 0, 1, 0 };
+	cr_assert_eq(pz_light_set_frame(&l, ax, rx), 0);
+	l.width_mm = l.height_mm = a;
+	l.unit = PZ_LIGHT_NITS;
+	l.value = lum;
+	pz_spectrum_init(&l.spectrum, PZ_SPECTRUM_E);
+	cr_assert_geq(pz_world_add_light(&w, &l, NULL), 0);
+	struct pz_camera c;
+	const double wv[1] = { 0.55 };
+	cr_assert_eq(pz_camera_init_lens(&c, PZ_MODEL_DEVICE, L, wv, 1, 20.0, NULL), PZ_OK);
+	struct pz_sensor s;
+	pz_sensor_init(&s, 20, 20, 24.0, 24.0, 0.0);
+	cr_assert_eq(pz_world_set_camera(&w, &c, NULL, &s, NULL, NULL), 0);
+	cr_assert_eq(pz_world_commit(&w, NULL), 0);
+	cr_assert_float_eq(w.sensor.z, zs, 1e-9);
+	w.hero_waves = 4;                              /* 4 wavelengths a sample, stratified */
+	struct pz_render_opts o;
+	pz_render_opts_default(&o);
+	o.spp = 16;
+	o.threads = 2;
+	o.lt_photons = 256;
+	o.flux_photons = 16;
+	struct pz_render_result r;
+	cr_assert_eq(pz_render(&w, &o, &r, NULL), PZ_OK);
+	int n = 0;
+	double q = 0.0, vq = 0.0;
+	for (int j = 0; j < 20; j++)
+		for (int i = 0; i < 20; i++) {
+			double x, y;
+			pz_sensor_point(&w.sensor, i, j, 0.5, 0.5, &x, &y);
+			double v[3] = { l.pos[0] - x, l.pos[1] - y, l.pos[2] - zs };
+			double d = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+			bool clear = true;
+			for (int k = 0; k < 2; k++) {
+				double z = k ? 4.0 : 0.0, t = (z - zs) / v[2];
+				/* the plate's rim at z = 4, the stop plate (the housing's
+				 * 1.2 x 10 mm) at z = 0 */
+				clear = clear && hypot(x + t * v[0], y + t * v[1]) > (k ? 10.5 : 12.5);
+			}
+			if (!clear)
+				continue;
+			double cl = -(ax[0] * v[0] + ax[1] * v[1] + ax[2] * v[2]) / d, cs = -v[2] / d;
+			double E = lum * a * a * 1e-6 * cl * cs / (d * d * 1e-6);
+			size_t p = (size_t)j * 20 + (size_t)i;
+			double got = r.xyz[PZ_LAYER_DIRECT][3 * p + 1], e = r.err[PZ_LAYER_DIRECT][p];
+			cr_assert(e > 0.0 && fabs(got - E) <= 4.0 * e, "pixel (%d, %d): %.6g lx +- %.3g, E %.6g",
+			          i, j, got, e, E);
+			q += got / E;
+			vq += e * e / (E * E);
+			n++;
+		}
+	/* the mean of value / E over those pixels (its error: the pixels'
+	 * wavelength samples are independent) */
+	q /= n;
+	double sq = sqrt(vq) / n;
+	cr_log_info("%d pixels see the lamp past the plate: value / E %.5f +- %.5f", n, q, sq);
+	cr_assert_geq(n, 40);
+	cr_assert(fabs(q - 1.0) <= 3.0 * sq + 1e-3 && sq < 0.03, "value / E %.5f +- %.5f", q, sq);
+	pz_render_result_release(&r);
+	pz_world_release(&w);
+	pz_lens_free(L);
+}
+
 /* Cancellation before the first pass writes nothing rendered but returns
  * cleanly; a time budget stops between passes with whole samples. */
 Test(render, cancel_and_budget)

@@ -13,10 +13,13 @@
 #   the same view at 4 x the resolution around the lamp 64 deg right, where
 #   the colour fringes show;
 # - dgauss-lamp-inside, -outside: a bright lamp inside and outside the double
-#   Gauss's field, the lens as a device: its ghosts and flare; NAME-ghost.png
-#   is the ghost layer alone at its own exposure. The ghosts are broad (RMS
-#   radii 10 to 16 mm on the 50 mm sensor), so the sensor has 200 x 100
-#   pixels, and the light tracer gets 7500 x its default chunks for 90 s.
+#   Gauss's field, the lens as a device in a black barrel: its ghosts and
+#   flare; NAME-ghost.png is the ghost layer's luminance alone, stretched from
+#   its 1st to its 99.5th percentile. The ghosts are broad (RMS radii 8 to
+#   18 mm on the 50 mm sensor: discs that overlap into a glow, whose edges
+#   are contrasts of a few per cent), so the sensor has 100 x 50 pixels, and
+#   the light tracer gets 2500 x its default chunks a sample (about 90 % of
+#   the time) for the whole 90 s.
 #
 # Usage: sh examples/render-scenes.sh [NAME ...]   (from the top of the checkout)
 # PETZVAL names the binary (default build/petzval); OUT the output directory
@@ -32,7 +35,7 @@ mkdir -p "$OUT"
 for name in "$@"; do
 	case $name in
 	fisheye-hall-lamp) opts="--crop 2100,500,300,200" ;;
-	dgauss-lamp-*) opts="--light-chunks 30000 --time 90 --ghost-preview $OUT/$name-ghost.png" ;;
+	dgauss-lamp-*) opts="--spp 1000 --light-chunks 10000 --time 90 --ghost-preview $OUT/$name-ghost.png" ;;
 	*) opts= ;;
 	esac
 	# shellcheck disable=SC2086

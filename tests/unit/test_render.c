@@ -310,9 +310,11 @@ Test(render, furnace)
 ** the plate) T^2 sum_k (R1 R2)^k = T^2 R^2 / (1 - R^2), so on the sensor
 ** ghost / direct = R^2 / (1 - R^2).
 */
-Test(render, device_plate_ghost)
+/* The plate of index n, 4 mm thick, 10 mm clear radius, in front of a 24 mm
+ * sensor of 20 x 20 pixels 20 mm behind it, lit by a point lamp of 1e12 cd
+ * 10 km away on the axis (the lens is returned in *lens). */
+static void plate_world(struct pz_world *w_out, double n, struct pz_lens **lens)
 {
-	double n = 3.0;
 	struct pz_lens *L = pz_lens_new();
 	cr_assert_not_null(L);
 	pz_lens_set_defaults(L);
@@ -335,27 +337,36 @@ Test(render, device_plate_ghost)
 	L->index = pz_calloc(4, sizeof *L->index);
 	for (int i = 0; i < 4; i++)
 		L->index[i] = i == 1 ? n : 1.0;
-	struct pz_world w;
-	cr_assert_eq(pz_world_init(&w, NULL), 0);
+	struct pz_world *wp = w_out;
+	cr_assert_eq(pz_world_init(wp, NULL), 0);
 	struct pz_light p;
 	pz_light_init(&p, PZ_LIGHT_POINT, "lamp");
 	p.pos[2] = -1e7;
 	p.unit = PZ_LIGHT_CANDELA;
 	p.value = 1e12;
 	pz_spectrum_init(&p.spectrum, PZ_SPECTRUM_E);
-	cr_assert_geq(pz_world_add_light(&w, &p, NULL), 0);
+	cr_assert_geq(pz_world_add_light(wp, &p, NULL), 0);
 	struct pz_camera c;
 	const double wv[1] = { 0.55 };
 	cr_assert_eq(pz_camera_init_lens(&c, PZ_MODEL_DEVICE, L, wv, 1, 20.0, NULL), PZ_OK);
 	struct pz_sensor s;
 	pz_sensor_init(&s, 20, 20, 24.0, 24.0, 0.0);
-	cr_assert_eq(pz_world_set_camera(&w, &c, NULL, &s, NULL, NULL), 0);
-	cr_assert_eq(pz_world_commit(&w, NULL), 0);
+	cr_assert_eq(pz_world_set_camera(wp, &c, NULL, &s, NULL, NULL), 0);
+	cr_assert_eq(pz_world_commit(wp, NULL), 0);
+	*lens = L;
+}
+
+Test(render, device_plate_ghost)
+{
+	double n = 3.0;
+	struct pz_lens *L;
+	struct pz_world w;
+	plate_world(&w, n, &L);
 	struct pz_render_opts o;
 	pz_render_opts_default(&o);
 	o.spp = 1;
 	o.threads = 2;
-	o.lt_photons = 100000;
+	o.lt_photons = 12500;   /* x PZ_RENDER_MIN_CHUNKS chunks */
 	o.flux_photons = 64;
 	struct pz_render_result r;
 	cr_assert_eq(pz_render(&w, &o, &r, NULL), PZ_OK);
@@ -377,6 +388,158 @@ Test(render, device_plate_ghost)
 	size_t pc = 10 * 20 + 10;
 	cr_assert(fabs(r.xyz[0][3 * pc + 1] - E0) <= 3.0 * r.err[0][pc] + 1e-3 * E0,
 	          "direct %.6g lx (+- %.3g), I T^2 / d^2 %.6g lx", r.xyz[0][3 * pc + 1], r.err[0][pc], E0);
+	pz_render_result_release(&r);
+	pz_world_release(&w);
+	pz_lens_free(L);
+}
+
+/*
+** The light-traced layers' per-pixel errors are honest: on the plate (above)
+** every pixel inside its clear aperture has the same expected direct value,
+** E0 = I T^2 / d^2, and ghost value, E0 R^2 / (1 - R^2) (parallel beams), so
+** over 8 seeds x 2 layers x 64 pixels the z-scores (value - expected) /
+** error must look like a unit normal's: |z| < 2 for 88 % to 99 % of them (a
+** Student t of the 15 degrees of freedom of 16 chunks: 93.6 %; a binomial's
+** 3 sigma on 1024 is 2.3 %) and a mean z^2 within 0.75 to 1.45 (t_15:
+** 1.15). With the former floor of 2 chunks a pass (one degree of freedom: a
+** Cauchy z, 70 % within 2) a 90 deg turn of the entrance disc's basis moved
+** the centre pixel by 4.3 of its errors.
+*/
+Test(render, light_traced_errors_are_honest)
+{
+	double n = 3.0, R = (n - 1) / (n + 1) * ((n - 1) / (n + 1));
+	struct pz_lens *L;
+	struct pz_world w;
+	plate_world(&w, n, &L);
+	double E0 = 1e12 / (1e7 * 1e7 * 1e-6) * (1.0 - R) * (1.0 - R);
+	const double want[2] = { E0, E0 * R * R / (1.0 - R * R) };
+	const int layer[2] = { PZ_LAYER_DIRECT, PZ_LAYER_GHOST };
+	int within = 0, total = 0;
+	double z2 = 0.0;
+	for (uint64_t seed = 1; seed <= 8; seed++) {
+		struct pz_render_opts o;
+		pz_render_opts_default(&o);
+		o.spp = 1;
+		o.seed = seed;
+		o.threads = 2;
+		o.lt_photons = 2048;
+		o.flux_photons = 16;
+		struct pz_render_result r;
+		cr_assert_eq(pz_render(&w, &o, &r, NULL), PZ_OK);
+		cr_assert_geq(r.chunks_done, 16);
+		for (int l = 0; l < 2; l++)
+			for (int j = 6; j < 14; j++)
+				for (int i = 6; i < 14; i++) {
+					size_t p = (size_t)j * 20 + (size_t)i;
+					double v = r.xyz[layer[l]][3 * p + 1], e = r.err[layer[l]][p];
+					cr_assert(e > 0.0, "layer %d pixel (%d, %d): no error", layer[l], i, j);
+					double z = (v - want[l]) / e;
+					z2 += z * z;
+					within += fabs(z) < 2.0;
+					total++;
+				}
+		pz_render_result_release(&r);
+	}
+	double f = (double)within / total;
+	z2 /= total;
+	cr_log_info("light-traced errors: %d of %d within 2 errors (%.3f), mean z^2 %.3f", within,
+	            total, f, z2);
+	cr_assert(f >= 0.88 && f <= 0.99, "%.3f of the pixels within 2 errors", f);
+	cr_assert(z2 >= 0.75 && z2 <= 1.45, "mean z^2 %.3f", z2);
+	pz_world_release(&w);
+	pz_lens_free(L);
+}
+
+/*
+** A lamp that the bare sensor sees around the lens (the device has no barrel
+** or housing): a 10 x 10 mm Lambertian square of luminance L facing the
+** sensor's centre from 500 mm at 70 deg off the axis, beside the plate of
+** the tests above. Where a pixel's line of sight to it passes outside the
+** plate (its rim, r = 10 mm, at z = 4 mm) and its stop plate (out to the
+** default housing, r = 12 mm, at z = 0), the direct layer is
+** E = L A cos(lamp) cos(sensor) / d^2 (to (a / d)^2 = 4e-4 of the small
+** source's own angle), found by the sensor's next-event estimate: the
+** camera rays sample the rear opening only, which the lamp is far outside
+** (before that estimate the layer was 0 there), and where a lamp is inside
+** that cone but beside the lens (the double Gauss's 16 deg lamp) they found
+** it so seldom that each find was a firefly. Asserted: every such pixel
+** within 4 errors of E (its error is the spectral sampling's, the lamp's
+** point hardly matters), and their mean value / E within 3 errors + 1e-3 of
+** 1, that error under 3 % at 16 samples of 4 wavelengths.
+*/
+Test(render, sensor_sees_a_lamp_beside_the_lens)
+{
+	struct pz_lens *L;
+	struct pz_world w;
+	plate_world(&w, 1.5, &L);
+	pz_world_release(&w);
+	/* the same world without the point lamp, with the square */
+	cr_assert_eq(pz_world_init(&w, NULL), 0);
+	const double th = 70.0 * M_PI / 180.0, D = 500.0, lum = 1000.0, a = 10.0;
+	const double zs = 10.0;                        /* the sensor plane (4 + 6 mm) */
+	const double dir[3] = { sin(th), 0.0, -cos(th) };
+	struct pz_light l;
+	pz_light_init(&l, PZ_LIGHT_RECT, "square");
+	for (int k = 0; k < 3; k++)
+		l.pos[k] = (k == 2 ? zs : 0.0) + D * dir[k];
+	const double ax[3] = { -dir[0], -dir[1], -dir[2] }, rx[3] = { 0, 1, 0 };
+	cr_assert_eq(pz_light_set_frame(&l, ax, rx), 0);
+	l.width_mm = l.height_mm = a;
+	l.unit = PZ_LIGHT_NITS;
+	l.value = lum;
+	pz_spectrum_init(&l.spectrum, PZ_SPECTRUM_E);
+	cr_assert_geq(pz_world_add_light(&w, &l, NULL), 0);
+	struct pz_camera c;
+	const double wv[1] = { 0.55 };
+	cr_assert_eq(pz_camera_init_lens(&c, PZ_MODEL_DEVICE, L, wv, 1, 20.0, NULL), PZ_OK);
+	struct pz_sensor s;
+	pz_sensor_init(&s, 20, 20, 24.0, 24.0, 0.0);
+	cr_assert_eq(pz_world_set_camera(&w, &c, NULL, &s, NULL, NULL), 0);
+	cr_assert_eq(pz_world_commit(&w, NULL), 0);
+	cr_assert_float_eq(w.sensor.z, zs, 1e-9);
+	w.hero_waves = 4;                              /* 4 wavelengths a sample, stratified */
+	struct pz_render_opts o;
+	pz_render_opts_default(&o);
+	o.spp = 16;
+	o.threads = 2;
+	o.lt_photons = 256;
+	o.flux_photons = 16;
+	struct pz_render_result r;
+	cr_assert_eq(pz_render(&w, &o, &r, NULL), PZ_OK);
+	int n = 0;
+	double q = 0.0, vq = 0.0;
+	for (int j = 0; j < 20; j++)
+		for (int i = 0; i < 20; i++) {
+			double x, y;
+			pz_sensor_point(&w.sensor, i, j, 0.5, 0.5, &x, &y);
+			double v[3] = { l.pos[0] - x, l.pos[1] - y, l.pos[2] - zs };
+			double d = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+			bool clear = true;
+			for (int k = 0; k < 2; k++) {
+				double z = k ? 4.0 : 0.0, t = (z - zs) / v[2];
+				/* the plate's rim at z = 4, the stop plate (the housing's
+				 * 1.2 x 10 mm) at z = 0 */
+				clear = clear && hypot(x + t * v[0], y + t * v[1]) > (k ? 10.5 : 12.5);
+			}
+			if (!clear)
+				continue;
+			double cl = -(ax[0] * v[0] + ax[1] * v[1] + ax[2] * v[2]) / d, cs = -v[2] / d;
+			double E = lum * a * a * 1e-6 * cl * cs / (d * d * 1e-6);
+			size_t p = (size_t)j * 20 + (size_t)i;
+			double got = r.xyz[PZ_LAYER_DIRECT][3 * p + 1], e = r.err[PZ_LAYER_DIRECT][p];
+			cr_assert(e > 0.0 && fabs(got - E) <= 4.0 * e, "pixel (%d, %d): %.6g lx +- %.3g, E %.6g",
+			          i, j, got, e, E);
+			q += got / E;
+			vq += e * e / (E * E);
+			n++;
+		}
+	/* the mean of value / E over those pixels (its error: the pixels'
+	 * wavelength samples are independent) */
+	q /= n;
+	double sq = sqrt(vq) / n;
+	cr_log_info("%d pixels see the lamp past the plate: value / E %.5f +- %.5f", n, q, sq);
+	cr_assert_geq(n, 40);
+	cr_assert(fabs(q - 1.0) <= 3.0 * sq + 1e-3 && sq < 0.03, "value / E %.5f +- %.5f", q, sq);
 	pz_render_result_release(&r);
 	pz_world_release(&w);
 	pz_lens_free(L);

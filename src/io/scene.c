@@ -1353,10 +1353,122 @@ static void parse_media(struct ctx *c, const cJSON *v, struct pz_scene *s)
 	}
 }
 
+/* ------------------------------------------------------------------ receivers */
+
+static const char *const face_words[] = { "+x", "-x", "+y", "-y", "+z", "-z", NULL };
+static const char *const rcv_qty_words[] = { "luminance", "illuminance", "radiance",
+                                             "irradiance", NULL };
+static const char *const rcv_est_words[] = { "auto", "forward", "backward", NULL };
+
+/* One receiver: on a face of an object ("object", "face") or a free rectangle
+ * ("position", "normal", "x_direction", "size"); src/nonseq/receiver.h. */
+static void parse_receiver(struct ctx *c, const cJSON *v, const struct pz_scene *s,
+                           struct pz_scene_receiver *r, size_t index)
+{
+	static const char *const keys[] = { "name", "object", "face", "position", "normal",
+	                                    "x_direction", "size", "offset", "bins", "cone",
+	                                    "view", "quantity", "estimator", NULL };
+	char b[64];
+	r->object = -1;
+	r->face = 4;
+	r->bins[0] = r->bins[1] = 20;
+	if (!cJSON_IsObject(v)) {
+		err(c, PZ_ERR_SYNTAX, "expected an object, got %s", what(v, b, sizeof b));
+		return;
+	}
+	check_keys(c, v, keys);
+	const char *name = NULL;
+	if (string(c, v, "name", &name) > 0) {
+		r->name = dup_or_fail(c, name);
+	} else {
+		snprintf(b, sizeof b, "receiver %zu", index);
+		r->name = dup_or_fail(c, b);
+	}
+	const char *on = NULL;
+	if (string(c, v, "object", &on) > 0) {
+		r->object = pz_scene_find_object(s, on);
+		size_t o = push(c, "object");
+		if (r->object < 0)
+			err(c, PZ_ERR_KEYWORD, "no object named '%.60s'", on);
+		else if (s->objects[r->object].shape != PZ_SHAPE_BOX &&
+		         s->objects[r->object].shape != PZ_SHAPE_QUAD)
+			err(c, PZ_ERR_KEYWORD, "object '%.60s' is not a box or a quad (give 'position', "
+			    "'normal', 'x_direction' and 'size' instead)", on);
+		pop(c, o);
+		choice(c, v, "face", face_words, &r->face);
+		if (r->object >= 0 && s->objects[r->object].shape == PZ_SHAPE_QUAD && r->face < 4) {
+			size_t of = push(c, "face");
+			err(c, PZ_ERR_KEYWORD, "a quad has the faces '+z' and '-z' only");
+			pop(c, of);
+		}
+		vec(c, v, "offset", 2, 0, c->unit_mm, r->offset);
+		const char *const free_keys[] = { "position", "normal", "x_direction" };
+		for (int k = 0; k < 3; k++)
+			if (get(v, free_keys[k])) {
+				size_t ok = push(c, free_keys[k]);
+				err(c, PZ_ERR_KEYWORD, "give 'object' or '%s', not both", free_keys[k]);
+				pop(c, ok);
+			}
+	} else {
+		const char *const need[] = { "position", "normal", "x_direction", "size" };
+		for (int k = 0; k < 4; k++)
+			if (!get(v, need[k]))
+				err(c, PZ_ERR_KEYWORD, "missing key '%s' (or 'object')", need[k]);
+		vec(c, v, "position", 3, 0, c->unit_mm, r->pos);
+		vec(c, v, "normal", 3, 0, 1.0, r->normal);
+		vec(c, v, "x_direction", 3, 0, 1.0, r->xdir);
+		if (get(v, "face") || get(v, "offset")) {
+			size_t o = push(c, get(v, "face") ? "face" : "offset");
+			warn(c, "key '%s' applies only with 'object'", get(v, "face") ? "face" : "offset");
+			pop(c, o);
+		}
+	}
+	vec(c, v, "size", 2, POS, c->unit_mm, r->size);
+	double bins[2];
+	if (vec(c, v, "bins", 2, POS | INT, 1.0, bins) > 0) {
+		if (bins[0] * bins[1] > 1048576.0) {
+			size_t o = push(c, "bins");
+			err(c, PZ_ERR_RANGE, "%g x %g bins: at most 1048576 in all", bins[0], bins[1]);
+			pop(c, o);
+		} else {
+			r->bins[0] = (int)bins[0];
+			r->bins[1] = (int)bins[1];
+		}
+	}
+	num(c, v, "cone", 0, 1e-3, 90.0, &r->cone_deg);
+	if (vec(c, v, "view", 3, 0, 1.0, r->view) > 0)
+		r->has_view = 1;
+	int q = 0, e = 0;
+	if (choice(c, v, "quantity", rcv_qty_words, &q) > 0)
+		r->quantity = (enum pz_scene_rcv_quantity)q;
+	if (choice(c, v, "estimator", rcv_est_words, &e) > 0)
+		r->estimator = (enum pz_scene_rcv_estimator)e;
+}
+
+static void parse_receivers(struct ctx *c, const cJSON *v, struct pz_scene *s)
+{
+	size_t n;
+	s->receivers = array_table(c, v, sizeof *s->receivers, &n);
+	size_t i = 0;
+	for (const cJSON *it = v->child; s->receivers && it && i < n; it = it->next, i++) {
+		size_t oi = pushi(c, i);
+		struct pz_scene_receiver *r = &s->receivers[s->n_receivers++];
+		parse_receiver(c, it, s, r, i);
+		for (size_t k = 0; k + 1 < s->n_receivers; k++)
+			if (r->name && s->receivers[k].name && !strcmp(r->name, s->receivers[k].name)) {
+				err(c, PZ_ERR_KEYWORD, "receiver name '%.60s' also names /receivers/%zu",
+				    r->name, k);
+				break;
+			}
+		pop(c, oi);
+	}
+}
+
 static void parse_root(struct ctx *c, const cJSON *root, struct pz_scene *s)
 {
 	static const char *const keys[] = { "units", "extends", "materials", "objects", "lights",
-	                                    "media", "camera", "sensor", "render", NULL };
+	                                    "media", "receivers", "camera", "sensor", "render",
+	                                    NULL };
 	char b[64];
 	if (!cJSON_IsObject(root)) {
 		err(c, PZ_ERR_SYNTAX, "expected a JSON object at the top, got %s",
@@ -1410,6 +1522,12 @@ static void parse_root(struct ctx *c, const cJSON *root, struct pz_scene *s)
 	if (media) {
 		size_t o = push(c, "media");
 		parse_media(c, media, s);
+		pop(c, o);
+	}
+	const cJSON *rcv = get(root, "receivers");
+	if (rcv) {
+		size_t o = push(c, "receivers");
+		parse_receivers(c, rcv, s);
 		pop(c, o);
 	}
 	const cJSON *cam = object_at(c, root, "camera", 0);
@@ -1787,6 +1905,9 @@ void pz_scene_free(struct pz_scene *s)
 	for (size_t i = 0; i < s->n_media; i++)
 		pz_free(s->media[i].name);
 	pz_free(s->media);
+	for (size_t i = 0; i < s->n_receivers; i++)
+		pz_free(s->receivers[i].name);
+	pz_free(s->receivers);
 	pz_free(s->camera.zmx_path);
 	pz_free(s->camera.mount_path);
 	pz_free(s->name);

@@ -153,6 +153,32 @@ struct pz_scene_medium {
 	enum pz_scene_medium_method method;
 };
 
+/* ---------------------------------------------------------------- receivers */
+
+enum pz_scene_rcv_quantity { PZ_SRCV_LUMINANCE = 0, PZ_SRCV_ILLUMINANCE, PZ_SRCV_RADIANCE,
+                             PZ_SRCV_IRRADIANCE };
+enum pz_scene_rcv_estimator { PZ_SRCV_AUTO = 0, PZ_SRCV_FORWARD, PZ_SRCV_BACKWARD };
+
+/* A receiver (src/nonseq/receiver.h): a rectangle of bins on a face of a box or
+ * quad object, or a free rectangle in the scene, read out as a luminance or
+ * illuminance map. */
+struct pz_scene_receiver {
+	char *name;            /* "receiver N" when the file gives none */
+	long object;           /* index into pz_scene.objects, or -1: a free rectangle */
+	int face;              /* with object: 0..5 for "+x", "-x", "+y", "-y", "+z", "-z" */
+	double pos[3];         /* free rectangle: centre (world mm) */
+	double normal[3];      /* free rectangle: toward the viewer */
+	double xdir[3];        /* free rectangle: the map's x direction */
+	double size[2];        /* world mm; 0 with object: the whole face */
+	double offset[2];      /* with object: the centre's offset along the map's x, y (mm) */
+	int bins[2];           /* default 20 x 20 */
+	double cone_deg;       /* 0: default (10 for luminance/radiance, 90 else) */
+	int has_view;
+	double view[3];        /* toward the viewer (default the normal) */
+	enum pz_scene_rcv_quantity quantity;
+	enum pz_scene_rcv_estimator estimator;
+};
+
 /* ---------------------------------------------------------------- camera */
 
 enum pz_scene_lens_model {
@@ -218,6 +244,8 @@ struct pz_scene {
 	size_t n_lights;
 	struct pz_scene_medium *media;
 	size_t n_media;
+	struct pz_scene_receiver *receivers;
+	size_t n_receivers;
 	int has_camera;
 	struct pz_scene_camera camera;
 	struct pz_scene_sensor sensor;

@@ -480,3 +480,10 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
 		}
 	}
 }
+
+bool pz_path_medium_jump(const struct pz_world *w, const struct pz_pmedium_coef *mc, double x[3],
+                         double d[3], double *beta, double probe_p[3], double *probe_d,
+                         struct pz_path_rng *rng, struct pz_path_stats *st)
+{
+	return medium_jump(w, mc, x, d, beta, probe_p, probe_d, rng, st);
+}

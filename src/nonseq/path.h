@@ -73,4 +73,17 @@ bool pz_path_visible(const struct pz_world *w, const double p[3], const double d
 void pz_path_indices(const struct pz_world *w, const struct pz_ns_hit *h, double wave_um,
                      double *n1, double *n2);
 
+/*
+** The dense-media jump (volume_path.h) at the collision x reached along d in
+** a medium of coefficients mc, for light tracing too (the diffusion Green's
+** function is symmetric): the sphere about the walk's mean drift, radius from
+** the distance to the nearest surface (estimated by rays). Returns true after
+** moving x, drawing an isotropic d and multiplying *beta by the survival;
+** false when no jump pays (then scatter as usual). probe_p, *probe_d: the
+** last probe of this path (start with *probe_d = INFINITY).
+*/
+bool pz_path_medium_jump(const struct pz_world *w, const struct pz_pmedium_coef *mc, double x[3],
+                         double d[3], double *beta, double probe_p[3], double *probe_d,
+                         struct pz_path_rng *rng, struct pz_path_stats *st);
+
 #endif

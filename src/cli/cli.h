@@ -44,6 +44,7 @@ int cmd_ies(int argc, char **argv);
 int cmd_ghosts(int argc, char **argv);
 int cmd_stray(int argc, char **argv);
 int cmd_render(int argc, char **argv);
+int cmd_receivers(int argc, char **argv);
 
 /* Field fi of L as a table shows it: "14 deg", or "(1, 2) deg" off the y axis. */
 void cli_field_text(const struct pz_lens *L, int fi, char *buf, size_t n);

@@ -29,6 +29,7 @@ const struct cli_command cli_commands[] = {
 	{ "ideal", cmd_ideal, "the ideal-lens model: paraxial data and the distortion mapping per wavelength" },
 	{ "ies", cmd_ies, "an IES LM-63 lamp file: flux from its candela table, peak, beam and field angles; plot" },
 	{ "render", cmd_render, "render a scene through the lens to a multi-layer EXR of the sensor's illuminance" },
+	{ "receivers", cmd_receivers, "luminance maps on a scene's receivers (light guides): forward or backward, uniformity" },
 	{ "stray", cmd_stray, "stray light: point source transmittance against angle, path analysis, flux bookkeeping" },
 	{ "bench", cmd_bench, "speed against a baseline: intersections/s, spot, best focus, reading" },
 	{ "help", cmd_help, "show the manual page of petzval or of a command" },

@@ -167,7 +167,7 @@ enum pz_rcv_estimator pz_receiver_choose(const struct pz_world *w, const struct 
 	}
 	const char *how;
 	if (e != PZ_RCV_AUTO) {
-		how = "forced by the scene";
+		how = "asked for";
 	} else if (dense) {
 		e = PZ_RCV_FORWARD;
 		how = "chosen: the medium is dense";

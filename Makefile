@@ -266,7 +266,7 @@ $(BUILD)/bench-render: $(BUILD)/tests/bench/bench_render.o $(LIBA)
 -include $(BUILD)/tests/bench/bench_render.d
 
 # The light guide's luminance map and uniformity, forward light tracing
-# against backward path tracing at equal error (tests/bench/bench_lightguide.c).
+# against the backward luminance meter at equal error (tests/bench/bench_lightguide.c).
 $(BUILD)/bench-lightguide: $(BUILD)/tests/bench/bench_lightguide.o $(LIBA)
 	$(LINK) $(LDFLAGS) $< $(LIBA) $(LIBS) -o $@
 -include $(BUILD)/tests/bench/bench_lightguide.d

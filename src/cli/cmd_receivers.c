@@ -128,8 +128,19 @@ static int write_exr(const char *path, const struct pz_receiver *r,
 	return rc;
 }
 
+/* The linear value that pz_png_write_preview at exposure 1 shows as the
+ * display value y in [0, 1]: the inverse of its sRGB transfer and of its tone
+ * curve x (1 + x / 16) / (1 + x) (src/io/png.h). */
+static double untone(double y)
+{
+	y = fmin(1.0, fmax(0.0, y));
+	double l = y <= 0.04045 ? y / 12.92 : pow((y + 0.055) / 1.055, 2.4);
+	return 8.0 * (sqrt((1.0 - l) * (1.0 - l) + l / 4.0) - (1.0 - l));
+}
+
 /* A grey preview: each bin a square of k x k pixels, k so the image is at
- * least 480 pixels wide; the peak at about 3/4 of white. */
+ * least 480 pixels wide; the grey level proportional to the value, white at
+ * the highest bin, black at zero (no tone curve: a uniformity map). */
 static int write_preview(const char *path, const struct pz_receiver_result *res,
                          struct pz_diag_list *dl)
 {
@@ -148,11 +159,12 @@ static int write_preview(const char *path, const struct pz_receiver_result *res,
 	for (int y = 0; y < ny; y++)
 		for (int x = 0; x < nx; x++) {
 			int by = res->ny - 1 - y / k, bx = x / k;
-			float val = (float)res->value[(size_t)by * (size_t)res->nx + (size_t)bx];
+			double v = res->value[(size_t)by * (size_t)res->nx + (size_t)bx];
+			float g = (float)untone(peak > 0.0 ? v / peak : 0.0);
 			for (int c = 0; c < 3; c++)
-				rgb[((size_t)y * (size_t)nx + (size_t)x) * 3 + (size_t)c] = val;
+				rgb[((size_t)y * (size_t)nx + (size_t)x) * 3 + (size_t)c] = g;
 		}
-	int rc = pz_png_write_preview(path, nx, ny, rgb, peak > 0.0 ? 2.0 / peak : 1.0, dl);
+	int rc = pz_png_write_preview(path, nx, ny, rgb, 1.0, dl);
 	pz_free(rgb);
 	return rc;
 }

@@ -1,47 +1,38 @@
 /*
-** The LCD light guide (examples/scenes/lightguide.json): its output face's
-** luminance map, uniformity (min/max over the face and the usual 9-point
-** figure: the 3 x 3 points at 1/6, 1/2, 5/6 of its width and height), and
-** the speed of two estimators at equal error:
+** The LCD light guide (examples/scenes/lightguide.json): the speed of the two
+** receiver estimators of the product (src/nonseq/receiver.h) on its top-face
+** receiver at equal error:
 **
-** - backward path tracing through the medium (the render: the camera ray
-**   refracts into the guide, scatters, and must leave through the edge onto
-**   an LED: a rare event), and
-** - forward light tracing through the medium (photons from the LEDs through
-**   Fresnel, TIR, the volume scatter and the reflector, tallied where they
-**   leave the top face within 10 deg of its normal: the luminance toward the
-**   camera by bins).
+** - forward: light tracing from the LEDs through Fresnel, TIR, the volume
+**   scatter and the reflector (the estimator petzval chooses here), and
+** - backward: the virtual luminance meter, backward path tracing through the
+**   medium from each bin (a camera ray refracts into the guide, scatters and
+**   must leave through the edge onto an LED: a rare event).
 **
-** Efficiency = 1 / (relative error^2 x time), the median over the face's
-** bins (20 x 15 bins of 10 mm); the ratio of the two is the speed-up at equal
-** RMSE. Figures only, nothing asserted.
+** Efficiency of a bin = 1 / (relative error^2 x time); a bin without an
+** estimate counts as efficiency 0. Per run: the median over the bins of each
+** estimator, and their ratio (the speed-up at equal RMSE per bin); also the
+** ratio from the map's RMS relative error over the bins both lit. Runs
+** alternate the two estimators with different seeds (same-run baseline), on
+** one thread each; the figures are the medians over the runs. The machine's
+** load average is printed before and after. Figures only, nothing asserted.
+** Then the uniformity of the forward maps of all runs merged.
 **
-** Usage: build/bench-lightguide [examples/scenes/lightguide.json [seconds]]
+** Usage: build/bench-lightguide [examples/scenes/lightguide.json [seconds [runs]]]
+** (seconds: the backward pass of one run; the forward pass gets half; default
+** 16 s and 3 runs: about 75 s).
 */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
-#include "core/rng.h"
+#include "core/alloc.h"
 #include "io/scene.h"
-#include "nonseq/path.h"
-#include "nonseq/render.h"
+#include "nonseq/receiver.h"
 #include "nonseq/world.h"
 
-#define NBX 20
-#define NBY 15
-#define GX 200.0
-#define GY 150.0
-#define CONE_DEG 10.0
-
-static double now(void)
-{
-	struct timespec t;
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
+#define MAX_RUNS 9
 
 static int cmp(const void *a, const void *b)
 {
@@ -51,118 +42,62 @@ static int cmp(const void *a, const void *b)
 
 static double median(double *v, int n)
 {
+	if (n <= 0)
+		return 0.0;
 	qsort(v, (size_t)n, sizeof *v, cmp);
-	return n ? v[n / 2] : 0.0;
+	return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-/* Forward photons: sums per bin of the weights (and squares) leaving the top
- * face (the guide's object) upward within the cone. */
-static void photons(const struct pz_world *w, int guide, long n, uint64_t seed, double *sum,
-                    double *sum2)
+static double loadavg(void)
 {
-	const double wave = 0.55, cone = cos(CONE_DEG * M_PI / 180.0);
-	for (long i = 0; i < n; i++) {
-		struct pz_path_rng rng = { seed, (uint64_t)i, 0 };
-		double ps;
-		int li = pz_world_pick_light(w, pz_path_rand(&rng), &ps);
-		double u4[4] = { pz_path_rand(&rng), pz_path_rand(&rng), pz_path_rand(&rng),
-		                 pz_path_rand(&rng) };
-		struct pz_light_ray r;
-		if (li < 0 || pz_light_sample_emit(&w->light[li], wave, u4, &r) != 0)
-			continue;
-		double o[3], d[3], beta = r.power / ps;
-		memcpy(d, r.dir, sizeof d);
-		/* off the LED's own quad (the scene holds it so backward rays can hit it) */
-		for (int k = 0; k < 3; k++)
-			o[k] = r.org[k] + 1e-4 * d[k];
-		int med = w->fill_medium;
-		struct pz_ns_from from = PZ_NS_FROM_NONE;
-		for (int ev = 0; ev < 100000; ev++) {
-			struct pz_ns_hit h;
-			bool hit = pz_ns_intersect(w->sc, o, d, 0.0, INFINITY, &from, &h);
-			if (med >= 0) {
-				struct pz_pmedium_coef mc;
-				pz_pmedium_coef(&w->media[med], wave, &mc);
-				double sd = pz_pmedium_sample_distance(mc.sigma_t, pz_path_rand(&rng));
-				if (sd < (hit ? h.t : HUGE_VAL)) {
-					for (int k = 0; k < 3; k++)
-						o[k] += sd * d[k];
-					beta *= mc.albedo;
-					double wi[3] = { d[0], d[1], d[2] };
-					double u1 = pz_path_rand(&rng), u2 = pz_path_rand(&rng);
-					pz_hg_sample(mc.g, wi, u1, u2, d);
-					from = PZ_NS_FROM_NONE;
-					continue;
-				}
-			}
-			if (!hit)
-				break;
-			const struct pz_ns_object *ob = pz_ns_object_get(w->sc, h.object);
-			if (!ob || ob->material < 0 || w->mat[ob->material].kind == PZ_MAT_ABSORBER)
-				break;
-			double n1, n2;
-			pz_path_indices(w, &h, wave, &n1, &n2);
-			double u3[3] = { pz_path_rand(&rng), pz_path_rand(&rng), pz_path_rand(&rng) };
-			struct pz_bsdf_sample s;
-			if (pz_material_sample(&w->mat[ob->material], d, h.n, n1, n2, wave, u3, &s) != 0 ||
-			    s.event == PZ_EV_ABSORB)
-				break;
-			beta *= s.weight;
-			bool trans = s.event == PZ_EV_SPEC_T || s.event == PZ_EV_DIFF_T;
-			if (trans) {
-				int om = pz_world_object_medium(w, h.object);
-				med = om >= 0 ? (h.side == PZ_NS_FRONT ? om : w->fill_medium)
-				              : (n2 > 1.0 + 1e-9 ? -1 : w->fill_medium);
-			}
-			/* leaving the top face upward: tally */
-			if (trans && h.object == guide && h.side == PZ_NS_BACK && s.wo[2] > cone &&
-			    fabs(h.p[2] - 4.0) < 1e-6) {
-				int bx = (int)((h.p[0] + 0.5 * GX) / GX * NBX);
-				int by = (int)((h.p[1] + 0.5 * GY) / GY * NBY);
-				if (bx >= 0 && bx < NBX && by >= 0 && by < NBY) {
-					sum[by * NBX + bx] += beta;
-					sum2[by * NBX + bx] += beta * beta;
-				}
-				break;
-			}
-			memcpy(o, h.p, sizeof o);
-			memcpy(d, s.wo, sizeof d);
-			from = (struct pz_ns_from){ h.face, h.prim,
-			                            d[0] * h.n[0] + d[1] * h.n[1] + d[2] * h.n[2] > 0.0
-			                                ? PZ_NS_FRONT : PZ_NS_BACK };
-			if (beta < 1e-3 * r.power / ps) {
-				if (pz_path_rand(&rng) >= 0.5)
-					break;
-				beta *= 2.0;
-			}
-		}
+	FILE *f = fopen("/proc/loadavg", "r");
+	double l = NAN;
+	if (f) {
+		if (fscanf(f, "%lf", &l) != 1)
+			l = NAN;
+		fclose(f);
 	}
+	return l;
 }
 
-/* The 9-point uniformity and min/max of a bin map (value per bin). */
-static void uniformity(const double *v, double *minmax, double *nine)
+/* The bins' efficiencies 1 / (rel^2 t) (0 without an estimate); their median. */
+static double median_efficiency(const struct pz_receiver_result *r, double *scratch)
 {
-	double lo = INFINITY, hi = 0.0;
-	for (int i = 0; i < NBX * NBY; i++) {
-		lo = fmin(lo, v[i]);
-		hi = fmax(hi, v[i]);
+	int n = r->nx * r->ny;
+	for (int b = 0; b < n; b++) {
+		double rel = r->value[b] > 0.0 ? r->err[b] / r->value[b] : HUGE_VAL;
+		scratch[b] = rel > 0.0 && isfinite(rel) && r->time_s > 0.0
+		           ? 1.0 / (rel * rel * r->time_s) : 0.0;
 	}
-	*minmax = hi > 0.0 ? lo / hi : 0.0;
-	double plo = INFINITY, phi = 0.0;
-	for (int a = 0; a < 3; a++)
-		for (int b = 0; b < 3; b++) {
-			int bx = (int)((1.0 + 2.0 * a) / 6.0 * NBX), by = (int)((1.0 + 2.0 * b) / 6.0 * NBY);
-			double x = v[by * NBX + bx];
-			plo = fmin(plo, x);
-			phi = fmax(phi, x);
+	return median(scratch, n);
+}
+
+/* RMS relative error over the bins both maps have an estimate in. */
+static void rms_rel(const struct pz_receiver_result *a, const struct pz_receiver_result *b,
+                    double *ra, double *rb)
+{
+	double sa = 0.0, sb = 0.0;
+	int n = 0;
+	for (int i = 0; i < a->nx * a->ny; i++)
+		if (a->value[i] > 0.0 && b->value[i] > 0.0) {
+			sa += (a->err[i] / a->value[i]) * (a->err[i] / a->value[i]);
+			sb += (b->err[i] / b->value[i]) * (b->err[i] / b->value[i]);
+			n++;
 		}
-	*nine = phi > 0.0 ? plo / phi : 0.0;
+	*ra = n ? sqrt(sa / n) : HUGE_VAL;
+	*rb = n ? sqrt(sb / n) : HUGE_VAL;
 }
 
 int main(int argc, char **argv)
 {
 	const char *path = argc > 1 ? argv[1] : "examples/scenes/lightguide.json";
-	double secs = argc > 2 ? atof(argv[2]) : 20.0;
+	double secs = argc > 2 ? atof(argv[2]) : 16.0;
+	int runs = argc > 3 ? atoi(argv[3]) : 3;
+	if (!(secs > 0.0) || runs < 1 || runs > MAX_RUNS) {
+		fprintf(stderr, "bench-lightguide: usage: bench-lightguide [SCENE [SECONDS [RUNS (1..%d)]]]\n",
+		        MAX_RUNS);
+		return 2;
+	}
 	struct pz_diag_list dl;
 	pz_diag_list_init(&dl);
 	struct pz_scene *s;
@@ -171,88 +106,108 @@ int main(int argc, char **argv)
 		return 1;
 	}
 	struct pz_world w;
-	if (pz_world_from_scene(&w, s, NULL, PZ_MODEL_AUTO, &dl)) {
-		fprintf(stderr, "bench-lightguide: cannot build the world\n");
+	struct pz_receiver *rv;
+	int nr;
+	if (pz_world_from_scene(&w, s, NULL, PZ_MODEL_IDEAL, &dl) ||
+	    pz_receivers_from_scene(s, &rv, &nr, &dl) || nr < 1) {
+		fprintf(stderr, "bench-lightguide: %s: no world or no receiver\n", path);
 		return 1;
 	}
-	long guide = pz_scene_find_object(s, "guide");
-	/* forward photons, in rounds until the time is spent */
-	static double sum[NBX * NBY], sum2[NBX * NBY];
-	long n = 0, round = 200000;
-	double t0 = now();
-	while (now() - t0 < 0.5 * secs) {
-		photons(&w, (int)guide, round, 1000 + (uint64_t)n / round, sum, sum2);
-		n += round;
-	}
-	double tf = now() - t0;
-	double eff_f[NBX * NBY], map[NBX * NBY];
-	int ne = 0;
-	for (int i = 0; i < NBX * NBY; i++) {
-		double m = sum[i] / (double)n, var = sum2[i] / (double)n - m * m;
-		map[i] = m;
-		double rel = m > 0.0 ? sqrt(var / (double)n) / m : HUGE_VAL;
-		if (isfinite(rel) && rel > 0.0)
-			eff_f[ne++] = 1.0 / (rel * rel * tf);
-	}
-	double mm, nine;
-	uniformity(map, &mm, &nine);
-	printf("light guide %s: forward light tracing, %ld photons in %.1f s\n", path, n, tf);
-	printf("  luminance map of the top face, %d x %d bins of %.0f mm, relative to its peak:\n",
-	       NBX, NBY, GX / NBX);
-	double peak = 0.0;
-	for (int i = 0; i < NBX * NBY; i++)
-		peak = fmax(peak, map[i]);
-	for (int by = NBY - 1; by >= 0; by -= 2) {
-		printf("   ");
-		for (int bx = 0; bx < NBX; bx++)
-			printf(" %4.2f", map[by * NBX + bx] / peak);
-		printf("\n");
-	}
-	printf("  uniformity: min/max %.3f, 9-point (min/max of the 3 x 3 points) %.3f\n", mm, nine);
-	/* backward path tracing: the render for the other half of the time */
-	struct pz_render_opts o;
-	pz_render_opts_default(&o);
-	o.spp = 1 << 20;
-	o.time_s = 0.5 * secs;
-	o.threads = 1;
-	struct pz_render_result r;
-	double t1 = now();
-	if (pz_render(&w, &o, &r, &dl) != PZ_OK)
+	struct pz_receiver r = rv[0];
+	char why[400];
+	enum pz_rcv_estimator chosen = pz_receiver_choose(&w, &r, why, sizeof why);
+	printf("light guide %s, receiver '%s' (%d x %d bins of %.3g x %.3g mm, %s within %g deg)\n",
+	       path, r.name, r.nx, r.ny, r.width / r.nx, r.height / r.ny,
+	       pz_rcv_quantity_name(r.quantity), r.cone_deg);
+	printf("  petzval's choice: %s\n", why);
+	double load0 = loadavg();
+	printf("  load average before: %.2f (2 cores); %d runs, each forward %.1f s then backward "
+	       "%.1f s, one thread\n", load0, runs, 0.5 * secs, secs);
+	int nb = r.nx * r.ny;
+	double *scratch = pz_malloc((size_t)nb * sizeof *scratch);
+	double *msum = pz_calloc((size_t)nb, sizeof *msum), *mvar = pz_calloc((size_t)nb, sizeof *mvar);
+	double ratio_med[MAX_RUNS], ratio_rms[MAX_RUNS], ef_run[MAX_RUNS], eb_run[MAX_RUNS];
+	double mean_f[MAX_RUNS], mean_fe[MAX_RUNS], mean_b[MAX_RUNS], mean_be[MAX_RUNS];
+	double nphot = 0.0;
+	if (!scratch || !msum || !mvar)
 		return 1;
-	double tb = now() - t1;
-	/* the face's pixels: bins of the image over the face's footprint */
-	double bsum[NBX * NBY] = { 0 }, bvar[NBX * NBY] = { 0 };
-	int bcnt[NBX * NBY] = { 0 };
-	/* the face spans the middle of the image: 200 / 264 of its width, 150 / 198 of its height */
-	double fx = 200.0 / (600.0 - 50.0) * 50.0 / w.sensor.width;
-	double fy = 150.0 / (600.0 - 50.0) * 50.0 / w.sensor.height;
-	for (int j = 0; j < r.ny; j++)
-		for (int i = 0; i < r.nx; i++) {
-			double ux = ((i + 0.5) / r.nx - 0.5) / fx + 0.5, uy = ((j + 0.5) / r.ny - 0.5) / fy + 0.5;
-			int bx = (int)(ux * NBX), by = (int)(uy * NBY);
-			if (bx < 0 || bx >= NBX || by < 0 || by >= NBY)
-				continue;
-			size_t p = (size_t)j * (size_t)r.nx + (size_t)i;
-			double y = r.xyz[3][3 * p + 1], e = r.err[3][p];
-			bsum[by * NBX + bx] += y;
-			bvar[by * NBX + bx] += e * e;
-			bcnt[by * NBX + bx]++;
+	for (int k = 0; k < runs; k++) {
+		struct pz_receiver_result res[2];
+		for (int e = 0; e < 2; e++) {
+			struct pz_receiver q = r;
+			q.estimator = e == 0 ? PZ_RCV_FORWARD : PZ_RCV_BACKWARD;
+			struct pz_receiver_opts o;
+			pz_receiver_opts_default(&o);
+			o.photons = UINT64_MAX / 2;
+			o.spp = UINT64_MAX / 2;
+			o.time_s = e == 0 ? 0.5 * secs : secs;
+			o.seed = 1000 + (uint64_t)k;
+			o.threads = 1;
+			if (pz_receiver_run(&w, &q, 1, &o, &res[e], &dl) != PZ_OK) {
+				fprintf(stderr, "bench-lightguide: the %s run failed\n",
+				        e == 0 ? "forward" : "backward");
+				return 1;
+			}
 		}
-	double eff_b[NBX * NBY];
-	int nb = 0;
-	for (int i = 0; i < NBX * NBY; i++) {
-		if (!bcnt[i] || !(bsum[i] > 0.0))
-			continue;
-		double rel = sqrt(bvar[i]) / bsum[i];
-		if (rel > 0.0)
-			eff_b[nb++] = 1.0 / (rel * rel * tb);
+		ef_run[k] = median_efficiency(&res[0], scratch);
+		eb_run[k] = median_efficiency(&res[1], scratch);
+		ratio_med[k] = eb_run[k] > 0.0 ? ef_run[k] / eb_run[k] : HUGE_VAL;
+		double rf, rb;
+		rms_rel(&res[0], &res[1], &rf, &rb);
+		ratio_rms[k] = (rb * rb * res[1].time_s) / (rf * rf * res[0].time_s);
+		struct pz_uniformity uf, ub;
+		pz_receiver_uniformity(&res[0], &uf);
+		pz_receiver_uniformity(&res[1], &ub);
+		mean_f[k] = uf.mean;
+		mean_fe[k] = uf.mean_err;
+		mean_b[k] = ub.mean;
+		mean_be[k] = ub.mean_err;
+		int lit = 0;
+		for (int b = 0; b < nb; b++)
+			lit += res[1].value[b] > 0.0;
+		printf("  run %d: forward %llu photons in %.1f s, median bin error %.1f%%; backward %llu "
+		       "samples per bin in %.1f s, median bin error %.1f%%, %d of %d bins lit; "
+		       "efficiency ratio %.1fx (median over bins), %.1fx (RMS relative error)\n",
+		       k + 1, (unsigned long long)res[0].samples, res[0].time_s,
+		       100.0 * uf.rel_err_median, (unsigned long long)res[1].samples, res[1].time_s,
+		       100.0 * ub.rel_err_median, lit, nb, ratio_med[k], ratio_rms[k]);
+		/* merge the forward maps, weighted by their photon counts */
+		double n = (double)res[0].samples;
+		for (int b = 0; b < nb; b++) {
+			msum[b] += n * res[0].value[b];
+			mvar[b] += n * n * res[0].err[b] * res[0].err[b];
+		}
+		nphot += n;
+		pz_receiver_result_release(&res[0]);
+		pz_receiver_result_release(&res[1]);
 	}
-	double ef = median(eff_f, ne), eb = median(eff_b, nb);
-	printf("backward path tracing: %llu samples per pixel in %.1f s, %d of %d bins lit\n",
-	       (unsigned long long)r.spp_done, tb, nb, NBX * NBY);
-	printf("efficiency 1 / (relative error^2 time), median over bins: forward %.3g, backward %.3g:"
-	       " forward light tracing %.0fx faster at equal RMSE\n", ef, eb, eb > 0.0 ? ef / eb : HUGE_VAL);
-	pz_render_result_release(&r);
+	double load1 = loadavg();
+	printf("  mean luminance over the face (the two estimators must agree):\n");
+	for (int k = 0; k < runs; k++)
+		printf("    run %d: forward %.5g +- %.2g, backward %.5g +- %.2g cd/m^2 (%.1f sigma apart)\n",
+		       k + 1, mean_f[k], mean_fe[k], mean_b[k], mean_be[k],
+		       fabs(mean_f[k] - mean_b[k]) / sqrt(mean_fe[k] * mean_fe[k] + mean_be[k] * mean_be[k]));
+	printf("  load average after: %.2f\n", load1);
+	double m1 = median(ratio_med, runs), m2 = median(ratio_rms, runs);
+	printf("forward light tracing against the backward luminance meter at equal RMSE, median of %d "
+	       "runs: %.1fx (median bin efficiency: forward %.3g, backward %.3g per s), %.1fx (RMS "
+	       "relative error over the lit bins)%s\n", runs, m1, median(ef_run, runs),
+	       median(eb_run, runs), m2, chosen == PZ_RCV_FORWARD ? "" : " [petzval chose backward]");
+	/* the merged forward map's uniformity */
+	struct pz_receiver_result mr = { .nx = r.nx, .ny = r.ny, .value = msum, .err = mvar };
+	for (int b = 0; b < nb; b++) {
+		msum[b] /= nphot;
+		mvar[b] = sqrt(mvar[b]) / nphot;
+	}
+	struct pz_uniformity u;
+	pz_receiver_uniformity(&mr, &u);
+	printf("uniformity of the top face (forward, %.0f photons): mean %.5g +- %.2g cd/m^2, "
+	       "min/max %.3f +- %.3f, 9-point %.3f +- %.3f, median bin error %.1f%%\n", nphot, u.mean,
+	       u.mean_err, u.minmax, u.minmax_err, u.nine, u.nine_err, 100.0 * u.rel_err_median);
+	pz_free(scratch);
+	pz_free(msum);
+	pz_free(mvar);
+	pz_free(rv);
 	pz_world_release(&w);
 	pz_scene_free(s);
 	pz_diag_list_release(&dl);

@@ -154,11 +154,9 @@ enum pz_rcv_estimator pz_receiver_choose(const struct pz_world *w, const struct 
 	int m = receiver_medium(w, r);
 	enum pz_rcv_estimator e = r->estimator;
 	char med[360] = "no medium behind it";
-	bool dense = false, refracting = false;
+	bool refracting = false;
 	if (m >= 0) {
 		pz_world_medium_report(w, m, med, sizeof med);
-		dense = w->medium_method && m < w->n_medium_arrays &&
-		        w->medium_method[m] == PZ_PMEDIUM_DIFFUSION;
 		if (m != w->fill_medium && r->object >= 0) {
 			const struct pz_ns_object *ob = pz_ns_object_get(w->sc, r->object);
 			refracting = ob && ob->material >= 0 && ob->material < w->n_mat &&
@@ -168,16 +166,13 @@ enum pz_rcv_estimator pz_receiver_choose(const struct pz_world *w, const struct 
 	const char *how;
 	if (e != PZ_RCV_AUTO) {
 		how = "asked for";
-	} else if (dense) {
-		e = PZ_RCV_FORWARD;
-		how = "chosen: the medium is dense";
 	} else if (refracting) {
 		e = PZ_RCV_FORWARD;
 		how = "chosen: the medium fills a refracting solid, whose light enters through "
 		      "faces next-event estimation from inside cannot see through";
 	} else {
 		e = PZ_RCV_BACKWARD;
-		how = m >= 0 ? "chosen: a thin medium the lights are seen from"
+		how = m >= 0 ? "chosen: the lights are seen from the medium"
 		             : "chosen: no medium behind the receiver";
 	}
 	if (why && n)

@@ -29,7 +29,7 @@
 **              serves every forward receiver. Efficient where light reaches
 **              the receiver only through refracting faces (a light guide fed
 **              through its edge: next-event estimation from inside cannot see
-**              the LEDs) and in dense media;
+**              the LEDs), dense or not;
 **   backward - a virtual luminance meter: per bin, a point on the bin and a
 **              direction in the cone (cosine-weighted about v), then a
 **              backward path (path.h: NEE, MIS, media with their estimators).
@@ -95,13 +95,20 @@ int pz_receiver_init(struct pz_receiver *r, const char *name, const double c[3],
 int pz_receiver_check(const struct pz_receiver *r, char *why, size_t nwhy);
 
 /*
-** The estimator for r in w: r->estimator when forced; else FORWARD when the
-** medium behind the receiver (the one inside its object, else the one filling
-** the scene) uses the dense-media estimator (its optical depth and albedo,
-** pz_vol_choose), or fills a refracting solid (index above 1: its light enters
-** through Fresnel and TIR at faces that next-event estimation from inside
-** cannot see through); BACKWARD otherwise (thin media and clear space, where
-** the lights are seen). why (n bytes) gets a sentence for the user.
+** The estimator for r in w: r->estimator when asked for; else FORWARD when the
+** medium behind the receiver (the one inside its object) fills a refracting
+** solid (index above 1: its light enters through Fresnel and TIR at faces
+** that next-event estimation from inside cannot see through, so backward
+** paths must find the lights by chance: a light guide fed through its edge);
+** BACKWARD otherwise (clear space, fog and other media the lights are seen
+** from). Either way a medium is traced by its own estimator (the path tracer,
+** or the diffusion jumps where pz_vol_choose finds it dense from its optical
+** depth and albedo). Density alone does not make forward pay: a dense slab
+** under a large emitter is faster backward, the meter's paths finding the
+** emitter as soon as they leave (a 2 mm slab of transport optical depth 16
+** over a 60 mm panel, 10 x 10 mm receiver: the meter reached 10% error in
+** 0.1 s, light tracing 7.7% in 8 s). why (n bytes) gets a sentence for the
+** user.
 */
 enum pz_rcv_estimator pz_receiver_choose(const struct pz_world *w, const struct pz_receiver *r,
                                          char *why, size_t n);

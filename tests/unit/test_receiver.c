@@ -11,8 +11,9 @@
 **   over the cone (quadrature here).
 ** - A scattering slab in a refracting solid (n 1.49, Fresnel, TIR): the two
 **   estimators agree within their errors.
-** - The choice: refracting solid or dense medium -> forward, thin medium in an
-**   index-matched solid or no medium -> backward; the scene can force either.
+** - The choice: a medium in a refracting solid -> forward; no medium, or a
+**   medium (thin or dense) in an index-matched solid -> backward; the scene
+**   can force either.
 ** - Uniformity figures of a known map; thread-count independence; the
 **   scene key's errors.
 */
@@ -212,8 +213,11 @@ Test(receiver, choice_dense_medium_and_forced)
 	                          "{ \"name\": \"b\", \"object\": \"slab\", \"face\": \"-z\","
 	                          "  \"estimator\": \"backward\", \"quantity\": \"irradiance\" }"));
 	char why[400];
-	cr_assert_eq(pz_receiver_choose(&u.w, &u.r[0], why, sizeof why), PZ_RCV_FORWARD);
-	cr_assert(strstr(why, "dense"), "%s", why);
+	/* dense, but the lights are seen from it: the meter, with the diffusion jumps */
+	cr_assert_eq(pz_receiver_choose(&u.w, &u.r[0], why, sizeof why), PZ_RCV_BACKWARD);
+	cr_assert(strstr(why, "the lights are seen from the medium") &&
+	          strstr(why, "diffusion random walk (chosen): transport optical depth 101 across 2 mm"),
+	          "%s", why);
 	cr_assert_eq(pz_receiver_choose(&u.w, &u.r[1], why, sizeof why), PZ_RCV_BACKWARD);
 	cr_assert(strstr(why, "asked for"), "%s", why);
 	/* the whole face by default, 20 x 20 bins; the -z face looks down, its map's

@@ -396,6 +396,54 @@ if command -v timeout >/dev/null 2>&1; then
 	[ -s "$T/int.exr" ] && ok || bad "render after Ctrl-C wrote no image"
 fi
 
+# petzval receivers: a bare panel's luminance (1000 cd/m^2) and its illuminance
+# within the 30 deg cone (pi 1000 sin^2 30 deg = 785.4 lx) by both estimators,
+# one EXR and preview per receiver, the same map with 1 and 2 threads, the
+# light guide's choice said on stderr, usage and input errors.
+R=tests/data/receivers/panel.json
+expect 0 "petzval receivers: receiver 'lum': forward light tracing (asked for); no medium behind it" \
+	"$PETZVAL" receivers "$R" --estimator forward --photons 200000 --threads 1 --json \
+	-o "$T/p.exr" --preview "$T/p.png"
+cp "$T/out" "$T/p1.json"
+for e in forward backward; do
+	[ $e = backward ] && expect 0 "" "$PETZVAL" receivers "$R" --estimator backward --spp 256 --json
+	python3 -c "
+import json, math, sys
+r = json.load(open(sys.argv[1]))['receivers']
+want = [1000.0, 1000.0 * math.pi * math.sin(math.radians(30)) ** 2]
+for k in range(2):
+    assert r[k]['estimator'] == sys.argv[2], r[k]['estimator']
+    assert 0 < r[k]['mean_error'] < 0.05 * want[k], r[k]
+    assert abs(r[k]['mean'] - want[k]) < 4 * r[k]['mean_error'] + 1e-3 * want[k], (r[k]['mean'], want[k])
+    assert len(r[k]['map']) == 2 and len(r[k]['map'][0]) == 2 and len(r[k]['points']) == 9
+assert r[0]['unit'] == 'cd/m^2' and r[1]['unit'] == 'lx'
+" "$T/out" $e && ok || bad "receivers $e: the panel's luminance or illuminance is off: $(cat "$T/out")"
+done
+[ -s "$T/p-lum.exr" ] && [ -s "$T/p-ill.exr" ] && [ -s "$T/p-lum.png" ] && ok \
+	|| bad "receivers: no EXR or preview per receiver"
+expect 0 "" "$PETZVAL" receivers "$R" --estimator forward --photons 200000 --threads 2 --json
+python3 -c "
+import json, sys
+a, b = (json.load(open(f))['receivers'] for f in sys.argv[1:3])
+assert all(x['map'] == y['map'] and x['map_error'] == y['map_error'] for x, y in zip(a, b))
+" "$T/p1.json" "$T/out" && ok || bad "receivers: 1 and 2 threads gave different maps"
+if command -v exrheader >/dev/null 2>&1; then
+	exrheader "$T/p-lum.exr" >"$T/hdr" 2>&1 && ok || bad "exrheader cannot read the map"
+	for ch in luminance.Y luminance_err.Y; do
+		grep -q "^ *$ch, 32-bit floating-point" "$T/hdr" && ok || bad "map EXR lacks channel $ch"
+	done
+	grep -q '^estimator (type string): "forward"' "$T/hdr" && ok || bad "map EXR lacks the estimator"
+	grep -q '^units (type string): "cd/m^2"' "$T/hdr" && ok || bad "map EXR lacks the units"
+fi
+expect 0 "petzval receivers: receiver 'top': forward light tracing (chosen: the medium fills a refracting solid, whose light enters through faces next-event estimation from inside cannot see through); medium 'PMMA volume scatter' (inside an object): path tracing (chosen): transport optical depth 0.0301 across 4 mm, albedo 0.999, g 0.7" \
+	"$PETZVAL" receivers examples/scenes/lightguide.json --photons 20000 --threads 1
+grep -q "^9-point " "$T/out" && grep -q "^min/max " "$T/out" && ok || bad "receivers: no uniformity figures"
+expect 2 "petzval receivers: option '--estimator' takes 'auto', 'forward' or 'backward', not 'sideways'" \
+	"$PETZVAL" receivers "$R" --estimator sideways
+expect 2 "petzval receivers: the scene has no receiver 'nope'" "$PETZVAL" receivers "$R" --receiver nope
+expect 1 "tests/data/render/wall.json: error: the scene has no receivers (key 'receivers')" \
+	"$PETZVAL" receivers tests/data/render/wall.json
+
 # The examples of the man pages run (lines '.Dl $ petzval ...').
 for page in man/*.1; do
 	grep '^\.Dl \$ petzval ' "$page" | sed 's/^\.Dl \$ petzval //' | while read -r args; do

@@ -18,9 +18,15 @@
 #include "../io/scene.h"
 #include "volume_path.h"
 
-/* The receiver plane sits this far (mm) in front of its face, so a photon
- * leaving the face crosses it and a meter ray starting on it meets the face. */
-#define RCV_LIFT 1e-3
+/* The receiver plane sits a hair in front of its face, so a photon leaving
+ * the face crosses it and a meter ray starting on it meets the face: 1e-3 mm,
+ * or more where the float hit points of the BVH are coarser (1e-5 of the
+ * rectangle's distance from the origin and of its size). */
+static double lift(const struct pz_receiver *r)
+{
+	double far = fmax(fabs(r->c[0]), fmax(fabs(r->c[1]), fabs(r->c[2])));
+	return fmax(1e-3, 1e-5 * (far + fmax(r->width, r->height)));
+}
 /* Photons per forward chunk, samples of every bin per backward chunk. */
 #define FWD_CHUNK 4096
 /* Tallies one photon may make before its per-photon list is flushed. */
@@ -252,7 +258,7 @@ static void cross_receivers(const struct fwd_job *j, const double o[3], const do
 		if (!(dn > 0.0) || pz_dot3(d, r->view) < cos(r->cone_deg * M_PI / 180.0))
 			continue;
 		double rel[3] = { o[0] - r->c[0], o[1] - r->c[1], o[2] - r->c[2] };
-		double s0 = pz_dot3(rel, r->n) - RCV_LIFT;
+		double s0 = pz_dot3(rel, r->n) - lift(r);
 		if (s0 >= 0.0)
 			continue;
 		double tc = -s0 / dn;
@@ -407,6 +413,7 @@ static void backward_chunk(const struct bwd_job *j, uint64_t s, bool phot, struc
 	double t1[3], t2[3];
 	pz_tangent_frame(r->view, t1, t2);
 	int nw = w->hero_waves >= 1 && w->hero_waves <= PZ_PATH_MAXW ? w->hero_waves : 1;
+	double lf = lift(r);
 	for (size_t b = 0; b < nb; b++) {
 		struct pz_path_rng rng = { j->seed ^ 0x5bd1e9955bd1e995ull, s * nb + b, 0 };
 		int bx = (int)(b % (size_t)r->nx), by = (int)(b / (size_t)r->nx);
@@ -418,7 +425,7 @@ static void backward_chunk(const struct bwd_job *j, uint64_t s, bool phot, struc
 		double om[3], o[3], d[3];
 		for (int k = 0; k < 3; k++) {
 			om[k] = ct * r->view[k] + sn * (cos(phi) * t1[k] + sin(phi) * t2[k]);
-			o[k] = r->c[k] + x * r->ex[k] + y * r->ey[k] + RCV_LIFT * r->n[k];
+			o[k] = r->c[k] + x * r->ex[k] + y * r->ey[k] + lf * r->n[k];
 			d[k] = -om[k];
 		}
 		double pdf = ct / (M_PI * s2);   /* per sr */

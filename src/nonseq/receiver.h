@@ -6,8 +6,8 @@
 ** A receiver is a rectangle (centre c, unit axes ex, ey, its normal n = ex x
 ** ey pointing toward the viewer) divided into nx x ny bins, a viewing
 ** direction v (default n) and a cone half-angle about v. It does not block
-** light: it sits a hair (RCV_LIFT) in front of the face it is on and measures
-** what crosses it toward +n.
+** light: it sits a hair (1e-3 mm or more, receiver.c) in front of the face
+** it is on and measures what crosses it toward +n.
 **
 ** Quantities, per bin (A the bin's area, Omega_p = pi sin^2(cone) (v . n)
 ** the projected solid angle of the cone seen from the plane):

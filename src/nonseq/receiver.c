@@ -594,14 +594,10 @@ int pz_receiver_run(const struct pz_world *w, const struct pz_receiver *r, int n
 	char why[400];
 	int nf = 0;
 	int *idx = pz_calloc((size_t)(n > 0 ? n : 1), sizeof *idx);
-	size_t *base = pz_calloc((size_t)(n > 0 ? n : 1), sizeof *base);
-	if (!idx || !base) {
-		pz_free(idx);
-		pz_free(base);
+	if (!idx) {
 		pz_diag_add(dl, PZ_ERROR, PZ_ERR_NOMEM, NULL, 0, 0, "out of memory");
 		return PZ_ERR_NOMEM;
 	}
-	size_t nbins_f = 0;
 	int rc = PZ_OK;
 	for (int k = 0; k < n && rc == PZ_OK; k++) {
 		if (pz_receiver_check(&r[k], why, sizeof why)) {
@@ -627,19 +623,20 @@ int pz_receiver_run(const struct pz_world *w, const struct pz_receiver *r, int n
 				rc = PZ_ERR_ARG;
 				break;
 			}
-			idx[nf] = k;
-			base[nf] = nbins_f;
-			nbins_f += nb;
-			nf++;
+			idx[nf++] = k;
 		}
 	}
 	/* the forward pass: one photon run for every forward receiver; the
 	 * photometric receivers and the radiometric ones need runs of their own
 	 * weights, so a mixed set runs twice */
+	int *idx2 = pz_calloc((size_t)(nf > 0 ? nf : 1), sizeof *idx2);
+	size_t *base2 = pz_calloc((size_t)(nf > 0 ? nf : 1), sizeof *base2);
+	if (rc == PZ_OK && (!idx2 || !base2))
+		rc = PZ_ERR_NOMEM;
 	for (int ph = 0; ph < 2 && rc == PZ_OK; ph++) {
-		int idx2[64], m = 0;
-		size_t base2[64], nb2 = 0;
-		for (int q = 0; q < nf && m < 64; q++)
+		int m = 0;
+		size_t nb2 = 0;
+		for (int q = 0; q < nf; q++)
 			if (photometric(r[idx[q]].quantity) == (ph == 0)) {
 				idx2[m] = idx[q];
 				base2[m] = nb2;
@@ -679,6 +676,8 @@ int pz_receiver_run(const struct pz_world *w, const struct pz_receiver *r, int n
 		}
 		acc_release(&total);
 	}
+	pz_free(idx2);
+	pz_free(base2);
 	/* each backward receiver */
 	for (int k = 0; k < n && rc == PZ_OK; k++) {
 		if (out[k].used != PZ_RCV_BACKWARD)
@@ -711,7 +710,6 @@ int pz_receiver_run(const struct pz_world *w, const struct pz_receiver *r, int n
 	if (rc == PZ_ERR_NOMEM)
 		pz_diag_add(dl, PZ_ERROR, PZ_ERR_NOMEM, NULL, 0, 0, "out of memory");
 	pz_free(idx);
-	pz_free(base);
 	return rc;
 }
 

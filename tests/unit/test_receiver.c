@@ -116,7 +116,10 @@ Test(receiver, emitter_luminance_and_illuminance)
 	struct setup u;
 	setup_from(&u, scene_text("", "", "",
 	                          FREE_RCV("lum", "luminance", "30") ","
-	                          FREE_RCV("ill", "illuminance", "30")));
+	                          FREE_RCV("ill", "illuminance", "30") ","
+	                          "{ \"name\": \"tilt\", \"position\": [0, 0, 5], \"normal\": [0, 0, 1],"
+	                          "  \"x_direction\": [1, 0, 0], \"size\": [10, 10], \"bins\": [1, 1],"
+	                          "  \"cone\": 20, \"view\": [0.5, 0, 0.8660254037844386] }"));
 	double want_l = 1000.0, want_e = 1000.0 * M_PI * pow(sin(30.0 * M_PI / 180.0), 2);
 	for (int e = PZ_RCV_FORWARD; e <= PZ_RCV_BACKWARD; e++) {
 		double m, se;
@@ -129,6 +132,11 @@ Test(receiver, emitter_luminance_and_illuminance)
 		run_one(&u, 1, (enum pz_rcv_estimator)e, 1000000, 1024, &m, &se, NULL);
 		cr_assert(fabs(m - want_e) < 4.0 * se + 1e-3 * want_e, "%s illuminance %g +- %g, want %g",
 		          pz_rcv_estimator_name((enum pz_rcv_estimator)e), m, se, want_e);
+		/* a view 30 deg off the normal: a Lambertian emitter has the same luminance */
+		run_one(&u, 2, (enum pz_rcv_estimator)e, 1000000, 1024, &m, &se, NULL);
+		cr_assert(se < 0.03 * m && fabs(m - want_l) < 4.0 * se + 1e-3 * want_l,
+		          "%s tilted luminance %g +- %g, want %g",
+		          pz_rcv_estimator_name((enum pz_rcv_estimator)e), m, se, want_l);
 	}
 	/* nothing between: no medium, so the choice is the meter */
 	char why[400];
@@ -211,7 +219,9 @@ Test(receiver, choice_dense_medium_and_forced)
 	                          "{ \"inside\": \"slab\", \"extinction\": 100, \"albedo\": 0.99, \"g\": 0.5 }",
 	                          "{ \"name\": \"a\", \"object\": \"slab\", \"face\": \"+z\" },"
 	                          "{ \"name\": \"b\", \"object\": \"slab\", \"face\": \"-z\","
-	                          "  \"estimator\": \"backward\", \"quantity\": \"irradiance\" }"));
+	                          "  \"estimator\": \"backward\", \"quantity\": \"irradiance\" },"
+	                          "{ \"name\": \"c\", \"object\": \"slab\", \"face\": \"+x\","
+	                          "  \"offset\": [5, 0], \"size\": [10, 1] }"));
 	char why[400];
 	/* dense, but the lights are seen from it: the meter, with the diffusion jumps */
 	cr_assert_eq(pz_receiver_choose(&u.w, &u.r[0], why, sizeof why), PZ_RCV_BACKWARD);
@@ -229,6 +239,15 @@ Test(receiver, choice_dense_medium_and_forced)
 	cr_assert_float_eq(u.r[1].c[2], 1.5, 1e-12);
 	cr_assert_float_eq(u.r[1].cone_deg, 90.0, 1e-12);
 	cr_assert_float_eq(u.r[0].cone_deg, 10.0, 1e-12);
+	/* the +x face: centre (20, 0, 2.5) moved 5 mm along the map's x (the
+	 * object's y), normal +x, the map's y along z */
+	const struct pz_receiver *c = &u.r[2];
+	cr_assert(fabs(c->c[0] - 20.0) < 1e-12 && fabs(c->c[1] - 5.0) < 1e-12 &&
+	          fabs(c->c[2] - 2.5) < 1e-12, "(%g, %g, %g)", c->c[0], c->c[1], c->c[2]);
+	cr_assert_float_eq(c->n[0], 1.0, 1e-12);
+	cr_assert_float_eq(c->ex[1], 1.0, 1e-12);
+	cr_assert_float_eq(c->ey[2], 1.0, 1e-12);
+	cr_assert_float_eq(c->height, 1.0, 1e-12);
 	teardown(&u);
 }
 

@@ -166,7 +166,7 @@ enum pz_rcv_estimator pz_receiver_choose(const struct pz_world *w, const struct 
 		if (m != w->fill_medium && r->object >= 0) {
 			const struct pz_ns_object *ob = pz_ns_object_get(w->sc, r->object);
 			refracting = ob && ob->material >= 0 && ob->material < w->n_mat &&
-			             w->mat_index[ob->material] > 1.0 + 1e-9;
+			             pz_world_material_index(w, ob->material, 0.55) > 1.0 + 1e-9;
 		}
 	}
 	const char *how;

@@ -18,6 +18,7 @@
 #include "io/exr.h"
 #include "io/png.h"
 #include "io/scene.h"
+#include "nonseq/lensmedia.h"
 #include "nonseq/render.h"
 #include "nonseq/world.h"
 #include "core/spectrum.h"
@@ -87,6 +88,8 @@ static const char *model_reason(const struct pz_scene *s, const struct pz_lens *
 		return "the scene has no prescription";
 	if (used == PZ_MODEL_LENS)
 		return "a prescription without device properties";
+	if (pz_scene_has_lens_media(s) && !s->camera.mount_path)
+		return "a medium in a lens element";
 	return "the lens has mounts or coatings";
 }
 

@@ -1210,9 +1210,9 @@ static int num_or_table(struct ctx *c, const cJSON *obj, const char *key, int n,
 static void parse_medium(struct ctx *c, const cJSON *v, const struct pz_scene *s,
                          struct pz_scene_medium *m, size_t index)
 {
-	static const char *const keys[] = { "name", "inside", "extinction", "mean_free_path",
-	                                    "visibility", "albedo", "g", "wavelengths_nm",
-	                                    "method", NULL };
+	static const char *const keys[] = { "name", "inside", "element", "surfaces", "extinction",
+	                                    "mean_free_path", "visibility", "albedo", "g",
+	                                    "wavelengths_nm", "method", NULL };
 	char b[64];
 	m->object = -1;
 	m->albedo = 1.0;
@@ -1237,6 +1237,29 @@ static void parse_medium(struct ctx *c, const cJSON *v, const struct pz_scene *s
 			err(c, PZ_ERR_KEYWORD, "no object named '%.60s'", in);
 			pop(c, o);
 			m->object = -2;   /* not the scene either */
+		}
+	}
+	/* or a lens element, by number or by its two surfaces (checked against
+	 * the lens when the device is built) */
+	long long el;
+	double sf[2];
+	int where = !!get(v, "inside") + !!get(v, "element") + !!get(v, "surfaces");
+	if (where > 1)
+		err(c, PZ_ERR_KEYWORD, "give one of 'inside', 'element', 'surfaces'");
+	if (integer(c, v, "element", 1, 1e6, &el) > 0 && where == 1) {
+		m->element = (int)el;
+		m->object = PZ_SCENE_MEDIUM_LENS;
+	}
+	if (vec(c, v, "surfaces", 2, POS | INT, 1.0, sf) > 0 && where == 1) {
+		if (!(sf[1] > sf[0]) || sf[1] > 1e6) {
+			size_t o = push(c, "surfaces");
+			err(c, PZ_ERR_RANGE, "expected two increasing surface numbers, got [%g, %g]", sf[0],
+			    sf[1]);
+			pop(c, o);
+		} else {
+			m->surfaces[0] = (int)sf[0];
+			m->surfaces[1] = (int)sf[1];
+			m->object = PZ_SCENE_MEDIUM_LENS;
 		}
 	}
 	/* the wavelength table first: the parameters may be given on it */

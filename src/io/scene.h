@@ -133,12 +133,19 @@ struct pz_scene_light {
 
 enum pz_scene_medium_method { PZ_SMED_AUTO = 0, PZ_SMED_PATH, PZ_SMED_DIFFUSION };
 
+/* pz_scene_medium.object of a medium inside a lens element */
+#define PZ_SCENE_MEDIUM_LENS (-3)
+
 /* A homogeneous participating medium (src/nonseq/pmedium.h): filling the scene
- * outside solids, or the inside of a closed object. */
+ * outside solids, the inside of a closed object, or the glass of a lens
+ * element (bulk scatter; src/nonseq/device.h numbers the elements). */
 struct pz_scene_medium {
 	char *name;            /* "medium N" when the file gives none */
 	long object;           /* index into pz_scene.objects it fills, or -1: the scene
-	                        * (-2 after an error naming an unknown object) */
+	                        * (-2 after an error naming an unknown object), or
+	                        * PZ_SCENE_MEDIUM_LENS: a lens element, below */
+	int element;           /* "element": the lens element (1 = the front one), or 0 */
+	int surfaces[2];       /* "surfaces": the element's two faces (lens surfaces), or 0 */
 	double extinction_mm;  /* 1/mm (from "extinction", "mean_free_path" or "visibility") */
 	double albedo;         /* [0, 1], default 1 */
 	double g;              /* HG asymmetry, (-1, 1), default 0 */

@@ -374,8 +374,11 @@ int pz_device_build(struct pz_device *d, const struct pz_lens *lens, const struc
 	int bad = 0;
 	int *face_of = pz_calloc((size_t)n, sizeof *face_of);
 	double *rc = pz_calloc((size_t)n, sizeof *rc), *rh = pz_calloc((size_t)n, sizeof *rh);
-	if (!face_of || !rc || !rh)
+	d->medium = pz_malloc((size_t)n * sizeof *d->medium);
+	if (!face_of || !rc || !rh || !d->medium)
 		goto nomem;
+	for (int i = 0; i < n; i++)
+		d->medium[i] = -1;
 	const char *edge_mat = m && m->edge_material[0] ? m->edge_material : MAT_EDGE;
 
 	/* Optical faces: every surface with glass on a side, and mirrors */
@@ -647,6 +650,7 @@ void pz_device_release(struct pz_device *d)
 	pz_free(d->shape);
 	pz_free(d->face);
 	pz_free(d->path);
+	pz_free(d->medium);
 	memset(d, 0, sizeof *d);
 	d->stop_part = -1;
 }
@@ -735,6 +739,87 @@ double pz_device_index(const struct pz_device *d, int face, int side, double wav
 		index_memo.set[s] = 1;
 	}
 	return index_memo.n[s];
+}
+
+/* ---- lens elements and their media ------------------------------------------------ */
+
+/* Surface s starts an element: glass after it, not a coordinate break or a mirror. */
+static bool element_start(const struct pz_lens *lens, int s)
+{
+	const struct pz_surface *sf = &lens->surf[s];
+	return sf->type != PZ_SURF_COORDBRK && sf->medium.kind != PZ_MEDIUM_MIRROR &&
+	       glass_after(lens, s);
+}
+
+/* The surface that ends the glass after s: the next that is not a coordinate
+ * break, or -1 when the glass reaches the image. */
+static int element_end(const struct pz_lens *lens, int s)
+{
+	for (int k = s + 1; k <= lens->n_surf - 2; k++)
+		if (lens->surf[k].type != PZ_SURF_COORDBRK)
+			return k;
+	return -1;
+}
+
+int pz_device_element_count(const struct pz_lens *lens)
+{
+	int n = 0;
+	for (int s = 1; s <= lens->n_surf - 2; s++)
+		n += element_start(lens, s);
+	return n;
+}
+
+int pz_device_element(const struct pz_lens *lens, int k, int *first, int *last)
+{
+	for (int s = 1; s <= lens->n_surf - 2 && k >= 1; s++) {
+		if (!element_start(lens, s) || --k > 0)
+			continue;
+		int e = element_end(lens, s);
+		if (e < 0)
+			return -1;
+		*first = s;
+		*last = e;
+		return 0;
+	}
+	return -1;
+}
+
+int pz_device_element_of(const struct pz_lens *lens, int a, int b)
+{
+	int n = pz_device_element_count(lens);
+	for (int k = 1; k <= n; k++) {
+		int f, l;
+		if (pz_device_element(lens, k, &f, &l) == 0 && f == a && l == b)
+			return k;
+	}
+	return -1;
+}
+
+int pz_device_set_medium(struct pz_device *d, int surf, int medium)
+{
+	if (!d->medium || !d->lens || surf < 1 || surf > d->lens->n_surf - 2 || medium < -1 ||
+	    !element_start(d->lens, surf) || element_end(d->lens, surf) < 0)
+		return -1;
+	d->medium[surf] = medium;
+	return 0;
+}
+
+int pz_device_medium(const struct pz_device *d, int face, int side)
+{
+	if (!d->medium || face < 0 || face >= d->n_face || (side != PZ_NS_FRONT && side != PZ_NS_BACK))
+		return -1;
+	int s = d->face[face].medium_surf[side];
+	return s >= 0 && s < d->lens->n_surf ? d->medium[s] : -1;
+}
+
+int pz_device_medium_surface(const struct pz_device *d, int medium)
+{
+	if (!d->medium || medium < 0)
+		return -1;
+	for (int s = 0; s < d->lens->n_surf; s++)
+		if (d->medium[s] == medium)
+			return s;
+	return -1;
 }
 
 int pz_device_face_of_object(const struct pz_device *d, int object)

@@ -20,6 +20,16 @@
 ** Materials are names here ("dielectric": Fresnel; "mirror"; "lens-edge": the
 ** paper's 50% / 50% Lambert; "mount": 1% Lambert; or a name from the mount
 ** file); the scene resolves them to its material table.
+**
+** Lens elements for media: element k (1, 2, ... from the front) is the k-th
+** surface s, in surface order, that is not a coordinate break or a mirror and
+** has glass after it; its glass runs from s to the next surface that is not a
+** coordinate break (so a cemented doublet is two elements, and its cemented
+** face bounds both). A medium placed in an element (bulk scatter, milky
+** glass) is named by that surface s: every face whose side lies in the glass
+** after s (the two optical surfaces, the rims and the edge cylinder) names s
+** in its medium_surf, so the medium a ray enters is known from the face it
+** crosses.
 */
 #ifndef PZ_NONSEQ_DEVICE_H
 #define PZ_NONSEQ_DEVICE_H
@@ -85,6 +95,8 @@ struct pz_device {
 	int stop_part;                /* the stop plate part, or -1 */
 	double housing_radius;        /* lens units */
 	double lo[3], hi[3];          /* device-frame bounds (mm) */
+	int *medium;                  /* per lens surface s: the medium in the glass after s
+	                               * (an index into the owner's media table), or -1 */
 	struct pz_ns_frame place;     /* the placement of the last pz_device_add_to_scene */
 };
 
@@ -114,6 +126,28 @@ int pz_device_add_to_scene(struct pz_device *d, struct pz_ns_scene *sc, const st
  * wavelength (um), with the lens's glass, model-glass and environment rules.
  * NaN for a bad face or an unknown glass. */
 double pz_device_index(const struct pz_device *d, int face, int side, double wave_um);
+
+/*
+** Lens elements (the numbering above), from the prescription alone:
+** pz_device_element_count: how many; pz_device_element: the surfaces of
+** element k (1-based), first (the glass lies after it) and last, 0 or -1 for
+** no such element; pz_device_element_of: the element whose two faces are the
+** surfaces a and b (a < b), or -1.
+*/
+int pz_device_element_count(const struct pz_lens *lens);
+int pz_device_element(const struct pz_lens *lens, int k, int *first, int *last);
+int pz_device_element_of(const struct pz_lens *lens, int a, int b);
+
+/*
+** Put medium (>= 0, the owner's index; -1 clears) in the glass after lens
+** surface surf, which must be the first surface of an element. 0, or -1.
+** pz_device_medium: the medium on side (PZ_NS_FRONT / BACK) of face f, or -1;
+** pz_device_medium_surface: the surface whose glass holds medium, or -1 (a
+** medium the device does not hold).
+*/
+int pz_device_set_medium(struct pz_device *d, int surf, int medium);
+int pz_device_medium(const struct pz_device *d, int face, int side);
+int pz_device_medium_surface(const struct pz_device *d, int medium);
 
 /* The optical face of a scene object (via the object table), or -1. */
 int pz_device_face_of_object(const struct pz_device *d, int object);

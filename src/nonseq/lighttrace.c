@@ -2,6 +2,7 @@
 ** Light tracing and flux bookkeeping (lighttrace.h).
 */
 #include "lighttrace.h"
+#include "lensmedia.h"
 
 #include <math.h>
 #include <string.h>
@@ -108,6 +109,7 @@ struct lt_branch {
 	int events, n_refl;       /* events since it began; reflections at lens surfaces */
 	int refl[2];              /* the lens surfaces of the first two of them, or -1 */
 	bool scatter;
+	int med;                  /* the lens element's medium it is in, or -1 */
 };
 
 #define LT_MAX_BRANCH 64
@@ -128,7 +130,7 @@ static int device_photon(const struct pz_world *w, const double o0[3], const dou
 	struct lt_branch stack[LT_MAX_BRANCH];
 	int top = 0;
 	struct lt_branch b0 = { .from = PZ_NS_FROM_NONE, .beta = flux, .beta0 = flux,
-	                        .refl = { -1, -1 } };
+	                        .refl = { -1, -1 }, .med = -1 };
 	memcpy(b0.o, o0, sizeof b0.o);
 	memcpy(b0.d, d0, sizeof b0.d);
 	stack[top++] = b0;
@@ -141,6 +143,20 @@ static int device_photon(const struct pz_world *w, const double o0[3], const dou
 				break;
 			if (!is_device_object(w, h.object))
 				break;                       /* left for the scene: not F */
+			/* bulk scatter in a lens element (lensmedia.h): a diffuse device event */
+			if (b.med >= 0 && pz_medium_flight(w, b.med, wave, h.t, b.o, b.d, &b.beta, NULL, rng)) {
+				b.scatter = true;
+				b.from = (struct pz_ns_from)PZ_NS_FROM_NONE;
+				if (!delta)
+					break;
+				if (++b.events > 4) {
+					double q = fmin(0.95, b.beta / b.beta0);
+					if (!(q > 0.0) || pz_path_rand(rng) >= q)
+						break;
+					b.beta /= q;
+				}
+				continue;
+			}
 			if (h.object == w->sensor_object) {
 				bool ghost = b.n_refl > 0;
 				if (!delta && (!ghost || b.scatter))
@@ -197,6 +213,8 @@ static int device_photon(const struct pz_world *w, const double o0[3], const dou
 				b.scatter = true;
 			if (!delta && b.scatter)
 				break;
+			if (s.event == PZ_EV_SPEC_T || s.event == PZ_EV_DIFF_T)
+				b.med = pz_world_lens_medium_after(w, &h);
 			b.beta *= s.weight;
 			if (++b.events > 4) {
 				double q = fmin(0.95, b.beta / b.beta0);
@@ -303,6 +321,7 @@ void pz_lt_flux_photon(const struct pz_world *w, double wave, double unit_w,
 	memcpy(o, r.org, sizeof o);
 	memcpy(d, r.dir, sizeof d);
 	struct pz_ns_from from = PZ_NS_FROM_NONE;
+	int med = -1;   /* the lens element's medium it is in (lensmedia.h), or -1 */
 	/* an area light's photon leaves its own quad */
 	for (int k = 0;; k++) {
 		struct pz_ns_hit h;
@@ -335,6 +354,21 @@ void pz_lt_flux_photon(const struct pz_world *w, double wave, double unit_w,
 			f->escaped += beta;
 			return;
 		}
+		double lost;
+		if (med >= 0 && pz_medium_flight(w, med, wave, h.t, o, d, &beta, &lost, rng)) {
+			f->absorbed += lost;
+			from = (struct pz_ns_from)PZ_NS_FROM_NONE;
+			if (k >= w->rr_depth) {
+				double q = fmin(0.95, beta / w0);
+				if (!(q > 0.0) || pz_path_rand(rng) >= q) {
+					f->roulette += beta;
+					return;
+				}
+				f->roulette += beta - beta / q;
+				beta /= q;
+			}
+			continue;
+		}
 		if (w->sensor_object >= 0 && h.object == w->sensor_object) {
 			f->detected += beta;
 			return;
@@ -358,6 +392,8 @@ void pz_lt_flux_photon(const struct pz_world *w, double wave, double unit_w,
 		double after = beta * s.weight;
 		f->absorbed += beta - after;
 		beta = after;
+		if (s.event == PZ_EV_SPEC_T || s.event == PZ_EV_DIFF_T)
+			med = pz_world_lens_medium_after(w, &h);
 		if (k >= w->rr_depth) {
 			double q = fmin(0.95, beta / w0);
 			if (!(q > 0.0) || pz_path_rand(rng) >= q) {

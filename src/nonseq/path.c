@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "../core/rng.h"
+#include "lensmedia.h"
 #include "volume_path.h"
 #include "../core/vec.h"
 
@@ -244,6 +245,11 @@ static bool medium_jump(const struct pz_world *w, const struct pz_pmedium_coef *
  * of the side it enters), by the rules of world.h. */
 static int medium_after(const struct pz_world *w, const struct pz_ns_hit *h, bool dev, double n2)
 {
+	if (dev) {
+		int lm = pz_world_lens_medium_after(w, h);   /* a lens element's */
+		if (lm >= 0)
+			return lm;
+	}
 	int om = dev ? -1 : pz_world_object_medium(w, h->object);
 	if (om >= 0)
 		return h->side == PZ_NS_FRONT ? om : w->fill_medium;
@@ -288,20 +294,23 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
 				struct pz_pmedium_coef mc;
 				pz_pmedium_coef(&w->media[b.med], wave_um, &mc);
 				double tseg = hit ? h.t : HUGE_VAL;
+				/* in a lens element's glass: a scattering event is a diffuse device
+				 * event, and every shadow ray would end on the element's faces */
+				bool in_lens = pz_world_medium_in_lens(w, b.med);
 				if (mc.sigma_t > 0.0) {
-					if (w->n_light > 0 && mc.sigma_s > 0.0)
+					if (w->n_light > 0 && mc.sigma_s > 0.0 && !in_lens)
 						medium_nee_delta(w, &b, tseg, &mc, waves, nw, rng, out, st);
 					double sd = pz_pmedium_sample_distance(mc.sigma_t, pz_path_rand(rng));
 					if (sd < tseg) {
 						/* scattering (or absorption, in the weight) inside the medium */
 						double x[3] = { b.o[0] + sd * b.d[0], b.o[1] + sd * b.d[1],
 						                b.o[2] + sd * b.d[2] };
-						b.flags |= EV_SCENE;
+						b.flags |= in_lens ? EV_SCATTER : EV_SCENE;
 						b.beta *= mc.albedo;
 						b.vol_events++;
 						if (!(b.beta > 0.0) || b.vol_events > MAX_VOL_EVENTS)
 							break;
-						if (w->n_light > 0)
+						if (w->n_light > 0 && !in_lens)
 							medium_nee_area(w, &b, x, &mc, waves, nw, rng, out, st);
 						bool dense = w->medium_method && b.med < w->n_medium_arrays &&
 						             w->medium_method[b.med] == PZ_PMEDIUM_DIFFUSION;

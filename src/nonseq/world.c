@@ -2,6 +2,7 @@
 ** The world a render traces (world.h).
 */
 #include "world.h"
+#include "lensmedia.h"
 #include "volume_path.h"
 
 #include <math.h>
@@ -149,7 +150,8 @@ void pz_world_medium_report(const struct pz_world *w, int k, char *buf, size_t n
 	double size = w->medium_size && k < w->n_medium_arrays ? w->medium_size[k] : 0.0;
 	pz_vol_choose(&w->media[k], 0.55, size, why, sizeof why);
 	snprintf(buf, n, "medium '%s' (%s): %s", w->media[k].name,
-	         k == w->fill_medium ? "fills the scene" : "inside an object", why);
+	         k == w->fill_medium ? "fills the scene"
+	         : pz_world_medium_in_lens(w, k) ? "inside a lens element" : "inside an object", why);
 }
 
 int pz_world_add_material(struct pz_world *w, const struct pz_material *m)
@@ -375,6 +377,8 @@ enum pz_model pz_world_auto_model(const struct pz_scene *s, const struct pz_lens
 	if (!lens)
 		return PZ_MODEL_IDEAL;
 	if (s->camera.mount_path)
+		return PZ_MODEL_DEVICE;
+	if (pz_scene_has_lens_media(s))   /* a medium in a lens element: only the device has one */
 		return PZ_MODEL_DEVICE;
 	for (int i = 0; i < lens->n_surf; i++)
 		if (lens->surf[i].coating && lens->surf[i].coating[0])
@@ -746,6 +750,8 @@ int pz_world_from_scene(struct pz_world *w, const struct pz_scene *s, const stru
 		return -1;
 	}
 	if (pz_world_set_camera(w, &cam, &place, &sen, w->mount, dl))
+		return -1;
+	if (pz_world_lens_media(w, s, lens, dl))
 		return -1;
 	/* several wavelengths per path where nothing disperses: the ideal lens and
 	 * scene materials of fixed index */

@@ -109,7 +109,7 @@ struct lt_branch {
 	int events, n_refl;       /* events since it began; reflections at lens surfaces */
 	int refl[2];              /* the lens surfaces of the first two of them, or -1 */
 	bool scatter;
-	int med;                  /* the lens element's medium it is in, or -1 */
+	int med;                  /* the medium it travels in, or -1 */
 };
 
 #define LT_MAX_BRANCH 64
@@ -130,7 +130,7 @@ static int device_photon(const struct pz_world *w, const double o0[3], const dou
 	struct lt_branch stack[LT_MAX_BRANCH];
 	int top = 0;
 	struct lt_branch b0 = { .from = PZ_NS_FROM_NONE, .beta = flux, .beta0 = flux,
-	                        .refl = { -1, -1 }, .med = -1 };
+	                        .refl = { -1, -1 }, .med = w->fill_medium };
 	memcpy(b0.o, o0, sizeof b0.o);
 	memcpy(b0.d, d0, sizeof b0.d);
 	stack[top++] = b0;
@@ -143,8 +143,21 @@ static int device_photon(const struct pz_world *w, const double o0[3], const dou
 				break;
 			if (!is_device_object(w, h.object))
 				break;                       /* left for the scene: not F */
-			/* bulk scatter in a lens element (lensmedia.h): a diffuse device event */
-			if (b.med >= 0 && pz_medium_flight(w, b.med, wave, h.t, b.o, b.d, &b.beta, NULL, rng)) {
+			if (h.object == w->sensor_object) {
+				bool ghost = b.n_refl > 0;
+				if (!delta && (!ghost || b.scatter))
+					break;
+				double p[3], dd[3];
+				pz_world_to_device(w, h.p, b.d, p, dd);
+				int layer = b.scatter ? PZ_LAYER_SCATTER : ghost ? PZ_LAYER_GHOST : PZ_LAYER_DIRECT;
+				if (splat(w, p[0], p[1], layer, b.beta, wave, inv_wpdf, b.refl, out))
+					return -1;
+				break;
+			}
+			/* bulk scatter in a lens element (lensmedia.h), a diffuse device event;
+			 * a segment in one ends on the element's faces, never on the sensor */
+			if (pz_world_medium_in_lens(w, b.med) &&
+			    pz_medium_flight(w, b.med, wave, h.t, b.o, b.d, &b.beta, NULL, rng)) {
 				b.scatter = true;
 				b.from = (struct pz_ns_from)PZ_NS_FROM_NONE;
 				if (!delta)
@@ -156,17 +169,6 @@ static int device_photon(const struct pz_world *w, const double o0[3], const dou
 					b.beta /= q;
 				}
 				continue;
-			}
-			if (h.object == w->sensor_object) {
-				bool ghost = b.n_refl > 0;
-				if (!delta && (!ghost || b.scatter))
-					break;
-				double p[3], dd[3];
-				pz_world_to_device(w, h.p, b.d, p, dd);
-				int layer = b.scatter ? PZ_LAYER_SCATTER : ghost ? PZ_LAYER_GHOST : PZ_LAYER_DIRECT;
-				if (splat(w, p[0], p[1], layer, b.beta, wave, inv_wpdf, b.refl, out))
-					return -1;
-				break;
 			}
 			const struct pz_ns_object *ob = pz_ns_object_get(w->sc, h.object);
 			if (!ob || ob->material < 0 || ob->material >= w->n_mat)
@@ -321,7 +323,6 @@ void pz_lt_flux_photon(const struct pz_world *w, double wave, double unit_w,
 	memcpy(o, r.org, sizeof o);
 	memcpy(d, r.dir, sizeof d);
 	struct pz_ns_from from = PZ_NS_FROM_NONE;
-	int med = -1;   /* the lens element's medium it is in (lensmedia.h), or -1 */
 	/* an area light's photon leaves its own quad */
 	for (int k = 0;; k++) {
 		struct pz_ns_hit h;
@@ -354,21 +355,6 @@ void pz_lt_flux_photon(const struct pz_world *w, double wave, double unit_w,
 			f->escaped += beta;
 			return;
 		}
-		double lost;
-		if (med >= 0 && pz_medium_flight(w, med, wave, h.t, o, d, &beta, &lost, rng)) {
-			f->absorbed += lost;
-			from = (struct pz_ns_from)PZ_NS_FROM_NONE;
-			if (k >= w->rr_depth) {
-				double q = fmin(0.95, beta / w0);
-				if (!(q > 0.0) || pz_path_rand(rng) >= q) {
-					f->roulette += beta;
-					return;
-				}
-				f->roulette += beta - beta / q;
-				beta /= q;
-			}
-			continue;
-		}
 		if (w->sensor_object >= 0 && h.object == w->sensor_object) {
 			f->detected += beta;
 			return;
@@ -392,8 +378,6 @@ void pz_lt_flux_photon(const struct pz_world *w, double wave, double unit_w,
 		double after = beta * s.weight;
 		f->absorbed += beta - after;
 		beta = after;
-		if (s.event == PZ_EV_SPEC_T || s.event == PZ_EV_DIFF_T)
-			med = pz_world_lens_medium_after(w, &h);
 		if (k >= w->rr_depth) {
 			double q = fmin(0.95, beta / w0);
 			if (!(q > 0.0) || pz_path_rand(rng) >= q) {

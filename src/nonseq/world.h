@@ -125,8 +125,9 @@ int pz_world_from_scene(struct pz_world *w, const struct pz_scene *s, const stru
                         enum pz_model model, struct pz_diag_list *dl);
 
 /* The least model the scene needs: no prescription -> IDEAL; a prescription
- * with a mount file, coated surfaces (COAT) or scatter materials (Lambert,
- * ABg, coating) on objects -> DEVICE; else LENS. */
+ * with a mount file, coated surfaces (COAT), a medium in a lens element
+ * (lensmedia.h) or scatter materials (Lambert, ABg, coating) on objects ->
+ * DEVICE; else LENS. */
 enum pz_model pz_world_auto_model(const struct pz_scene *s, const struct pz_lens *lens);
 
 /* Point and direction, device frame <-> world. */

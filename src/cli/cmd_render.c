@@ -88,7 +88,7 @@ static const char *model_reason(const struct pz_scene *s, const struct pz_lens *
 		return "the scene has no prescription";
 	if (used == PZ_MODEL_LENS)
 		return "a prescription without device properties";
-	if (pz_scene_has_lens_media(s) && !s->camera.mount_path)
+	if (pz_scene_has_lens_media(s))
 		return "a medium in a lens element";
 	return "the lens has mounts or coatings";
 }

@@ -25,10 +25,14 @@
 #include "core/alloc.h"
 #include "core/spectrum.h"
 #include "io/scene.h"
+#include "lens/glass.h"
+#include "lens/zmx.h"
 #include "nonseq/lensmedia.h"
 #include "nonseq/material.h"
 #include "nonseq/render.h"
 #include "nonseq/world.h"
+#include "seq/paraxial.h"
+#include "seq/trace.h"
 
 #define PLATE_D 4.0        /* mm */
 #define PLATE_R 10.0       /* clear radius, mm */
@@ -481,4 +485,158 @@ Test(lensmedia, scene_errors_located)
 	            "milk.json: /media/0/albedo: error: expected a number in [0, 1], got 1.5");
 	scene_error("[{\"element\": 1, \"surfaces\": [1, 2], \"extinction\": 0.1}]",
 	            "milk.json: /media/0: error: give one of 'inside', 'element', 'surfaces'");
+}
+
+/* ---- a real lens: the double Gauss's front element -------------------------- */
+
+/*
+** The CODE V double Gauss (prescriptions/codev_double_gauss.zmx) with a
+** medium of extinction sigma in its front element (surfaces 1-2, a positive
+** element 8.75 mm thick on the axis, thinner toward its rim), as a device in
+** a black barrel, looking at a uniform wall far away. On the axis the direct layer falls by
+** the mean of exp(-sigma L) over the rays of the axial beam, L each ray's
+** path length in the element: here from the sequential tracer, a grid over
+** the entrance pupil traced to surfaces 1 and 2 (the rays the whole lens
+** passes, clipped at the semi-diameters as the device's clear radii are),
+** each ray weighted alike (the flux per area of the entrance pupil of an
+** object at infinity; the Fresnel factors' change over the pupil is left
+** out, a second-order effect here).
+*/
+static double dgauss_axial_transmittance(const struct pz_lens *L, double sigma, double *l_min,
+                                         double *l_max)
+{
+	struct pz_trace_sys sys;
+	cr_assert_eq(pz_trace_sys_init(&sys, L, NULL), 0);
+	struct pz_paraxial par;
+	cr_assert_eq(pz_paraxial_compute(L, L->primary, NULL, &par, NULL), 0);
+	struct pz_trace_aim aim;
+	cr_assert_eq(pz_trace_aim_init(&aim, L, &par, NULL), 0);
+	struct pz_ray_path full, p1, p2;
+	cr_assert_eq(pz_ray_path_sequential(&sys, &full), 0);
+	cr_assert_eq(pz_ray_path_sequential(&sys, &p1), 0);
+	cr_assert_eq(pz_ray_path_sequential(&sys, &p2), 0);
+	p1.n = 1;   /* to surface 1 */
+	p2.n = 2;   /* to surface 2 */
+	int m = 101;
+	struct pz_ray_batch b[3];
+	for (int k = 0; k < 3; k++)
+		cr_assert_eq(pz_ray_batch_init(&b[k], (size_t)(m * m)), 0);
+	size_t n = 0;
+	for (int j = 0; j < m; j++)
+		for (int i = 0; i < m; i++) {
+			double px = 2.0 * (i + 0.5) / m - 1.0, py = 2.0 * (j + 0.5) / m - 1.0;
+			if (px * px + py * py > 1.0)
+				continue;
+			double pos[3], dir[3];
+			pz_trace_aim_ray(&aim, 0.0, 0.0, px, py, pos, dir);
+			for (int k = 0; k < 3; k++)
+				pz_ray_batch_set(&b[k], n, pos, dir, L->primary);
+			n++;
+		}
+	struct pz_trace_opts o = { .n_threads = 1, .clip_semi_diam = true };
+	const struct pz_ray_path *pp[3] = { &full, &p1, &p2 };
+	for (int k = 0; k < 3; k++) {
+		b[k].count = n;
+		cr_assert_eq(pz_trace_run(&sys, pp[k], &o, &b[k]), 0);
+	}
+	double sum = 0.0;
+	size_t ok = 0;
+	*l_min = INFINITY;
+	*l_max = 0.0;
+	for (size_t r = 0; r < n; r++) {
+		if (b[0].status[r] != PZ_RAY_OK)
+			continue;
+		double dx = b[2].x[r] - b[1].x[r], dy = b[2].y[r] - b[1].y[r], dz = b[2].z[r] - b[1].z[r];
+		double len = sqrt(dx * dx + dy * dy + dz * dz);   /* lens units: mm */
+		*l_min = fmin(*l_min, len);
+		*l_max = fmax(*l_max, len);
+		sum += exp(-sigma * len);
+		ok++;
+	}
+	cr_assert_gt(ok, n / 2);
+	for (int k = 0; k < 3; k++)
+		pz_ray_batch_release(&b[k]);
+	pz_ray_path_release(&full);
+	pz_ray_path_release(&p1);
+	pz_ray_path_release(&p2);
+	pz_paraxial_release(&par);
+	pz_trace_sys_release(&sys);
+	return sum / (double)ok;
+}
+
+static void dgauss_wall_run(const struct pz_lens *L, double sigma, struct layers *c)
+{
+	struct pz_world w;
+	cr_assert_eq(pz_world_init(&w, NULL), 0);
+	struct pz_light l;
+	pz_light_init(&l, PZ_LIGHT_RECT, "wall");
+	l.pos[2] = -1e6;
+	const double ax[3] = { 0, 0, 1 }, rx[3] = { 1, 0, 0 };
+	cr_assert_eq(pz_light_set_frame(&l, ax, rx), 0);
+	l.width_mm = l.height_mm = 1e6;
+	l.unit = PZ_LIGHT_NITS;
+	l.value = 1000.0;
+	pz_spectrum_init(&l.spectrum, PZ_SPECTRUM_E);
+	cr_assert_geq(pz_world_add_light(&w, &l, NULL), 0);
+	int mi = -1;
+	if (sigma > 0.0) {
+		struct pz_pmedium m;
+		pz_pmedium_init(&m, "milk", sigma, 0.0, 0.0);
+		m.method = PZ_PMEDIUM_PATH;
+		mi = pz_world_add_medium(&w, &m);
+	}
+	struct pz_camera cam;
+	const double wv[1] = { 0.5876 };
+	cr_assert_eq(pz_camera_init_lens(&cam, PZ_MODEL_DEVICE, L, wv, 1, 3.0, NULL), PZ_OK);
+	struct pz_sensor s;
+	pz_sensor_init(&s, 8, 8, 4.0, 4.0, 0.0);
+	/* the barrel of examples/scenes/dgauss-barrel.mount.json: no light around the glass */
+	struct pz_mount *mount = NULL;
+	cr_assert_eq(pz_mount_read_file("examples/scenes/dgauss-barrel.mount.json", &mount, NULL), PZ_OK);
+	cr_assert_eq(pz_world_set_camera(&w, &cam, NULL, &s, mount, NULL), 0);
+	pz_mount_free(mount);
+	if (mi >= 0)
+		cr_assert_eq(pz_device_set_medium(&w.dev, 1, mi), 0);
+	cr_assert_eq(pz_world_commit(&w, NULL), 0);
+	struct pz_render_opts o;
+	pz_render_opts_default(&o);
+	o.spp = 4096;
+	o.threads = 2;
+	struct pz_render_result r;
+	cr_assert_eq(pz_render(&w, &o, &r, NULL), PZ_OK);
+	region(&r, 0, 8, c);
+	pz_render_result_release(&r);
+	pz_world_release(&w);
+}
+
+Test(lensmedia, dgauss_front_element_against_sequential_path_lengths)
+{
+	struct pz_diag_list dl;
+	pz_diag_list_init(&dl);
+	struct pz_lens *L = NULL;
+	cr_assert_eq(pz_zmx_read_file("prescriptions/codev_double_gauss.zmx", NULL, &L, &dl), 0);
+	struct pz_glass_library *lib = pz_glass_library_new();
+	cr_assert_eq(pz_glass_library_add_dir(lib, "prescriptions/catalogs", &dl), 0);
+	cr_assert_eq(pz_lens_resolve_media(L, lib, &dl), 0);
+	pz_diag_list_release(&dl);
+	int f, l;
+	cr_assert_eq(pz_device_element_count(L), 6);
+	cr_assert_eq(pz_device_element(L, 1, &f, &l), 0);
+	cr_assert(f == 1 && l == 2);
+	double sigma = 1.0 / 30.0, lmin, lmax;
+	double want = dgauss_axial_transmittance(L, sigma, &lmin, &lmax);
+	struct layers c0, c1;
+	dgauss_wall_run(L, -1.0, &c0);
+	dgauss_wall_run(L, sigma, &c1);
+	double got = c1.m[0] / c0.m[0];
+	double se = got * sqrt(pow(c1.se[0] / c1.m[0], 2) + pow(c0.se[0] / c0.m[0], 2));
+	cr_log_info("double Gauss: path in the front element %.3f to %.3f mm; direct clear %.5g, "
+	            "milky %.5g, ratio %.4f +- %.4f, sequential mean exp(-sigma L) %.4f "
+	            "(exp(-sigma t_axis) %.4f)", lmin, lmax, c0.m[0], c1.m[0], got, se, want,
+	            exp(-sigma * 8.75));
+	cr_assert(se < 0.012 * want, "error %.3g", se);
+	cr_assert(fabs(got - want) <= 3.0 * se + 0.002, "direct ratio %.4f (+- %.4f), sequential %.4f",
+	          got, se, want);
+	pz_lens_free(L);
+	pz_glass_library_free(lib);
 }

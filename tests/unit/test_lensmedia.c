@@ -590,9 +590,9 @@ static void dgauss_wall_run(const struct pz_lens *L, double sigma, struct layers
 	cr_assert_eq(pz_camera_init_lens(&cam, PZ_MODEL_DEVICE, L, wv, 1, 3.0, NULL), PZ_OK);
 	struct pz_sensor s;
 	pz_sensor_init(&s, 8, 8, 4.0, 4.0, 0.0);
-	/* the barrel of examples/scenes/dgauss-barrel.mount.json: no light around the glass */
+	/* the barrel of examples/mounts/dgauss-barrel.mount.json: no light around the glass */
 	struct pz_mount *mount = NULL;
-	cr_assert_eq(pz_mount_read_file("examples/scenes/dgauss-barrel.mount.json", &mount, NULL), PZ_OK);
+	cr_assert_eq(pz_mount_read_file("examples/mounts/dgauss-barrel.mount.json", &mount, NULL), PZ_OK);
 	cr_assert_eq(pz_world_set_camera(&w, &cam, NULL, &s, mount, NULL), 0);
 	pz_mount_free(mount);
 	if (mi >= 0)

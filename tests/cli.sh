@@ -388,7 +388,7 @@ expect 1 "tests/data/render/wall-fog-bad.json: /media/0/albedo: error: expected 
 # a medium in a lens element: the device model, the estimator said; a missing element is located
 expect 0 "petzval render: model 'device' (a medium in a lens element)" \
 	"$PETZVAL" render examples/scenes/dgauss-milky-glare.json -o "$T/milky.exr" --crop 99,49,2,2 --spp 1 --threads 1
-grep -qxF "petzval render: medium 'milky N-SSK2' (inside a lens element): path tracing (chosen): transport optical depth 0.0292 across 8.75 mm, albedo 1, g 0.9" "$T/err" \
+grep -qxF "petzval render: medium 'milky N-SSK2' (inside lens element 1, surfaces 1-2): path tracing (chosen): transport optical depth 0.0292 across 8.75 mm, albedo 1, g 0.9" "$T/err" \
 	&& ok || bad "render: no estimator line for the lens medium: $(cat "$T/err")"
 expect 1 "tests/data/render/milky-bad.json: /media/0/element: error: element 9 is not an element of the lens (1 to 6)" \
 	"$PETZVAL" render tests/data/render/milky-bad.json -o "$T/x.exr"

@@ -23,6 +23,24 @@ bool pz_world_medium_in_lens(const struct pz_world *w, int k)
 	return w->has_device && pz_device_medium_surface(&w->dev, k) >= 0;
 }
 
+const char *pz_world_medium_place(const struct pz_world *w, int k, char *buf, size_t n)
+{
+	int s = pz_world_medium_in_lens(w, k) ? pz_device_medium_surface(&w->dev, k) : -1;
+	int el = 0, first = 0, last = 0;
+	for (int e = 1; s >= 0 && pz_device_element(w->dev.lens, e, &first, &last) == 0; e++)
+		if (first == s) {
+			el = e;
+			break;
+		}
+	if (k == w->fill_medium)
+		snprintf(buf, n, "fills the scene");
+	else if (el > 0)
+		snprintf(buf, n, "inside lens element %d, surfaces %d-%d", el, first, last);
+	else
+		snprintf(buf, n, "inside an object");
+	return buf;
+}
+
 /* The element of scene medium sm in lens: its number and surfaces, or an
  * error at loc. 0 or -1. */
 static int resolve(const struct pz_scene_medium *sm, const struct pz_lens *lens, const char *loc,

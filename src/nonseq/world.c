@@ -149,9 +149,9 @@ void pz_world_medium_report(const struct pz_world *w, int k, char *buf, size_t n
 	char why[240];
 	double size = w->medium_size && k < w->n_medium_arrays ? w->medium_size[k] : 0.0;
 	pz_vol_choose(&w->media[k], 0.55, size, why, sizeof why);
+	char place[80];
 	snprintf(buf, n, "medium '%s' (%s): %s", w->media[k].name,
-	         k == w->fill_medium ? "fills the scene"
-	         : pz_world_medium_in_lens(w, k) ? "inside a lens element" : "inside an object", why);
+	         pz_world_medium_place(w, k, place, sizeof place), why);
 }
 
 int pz_world_add_material(struct pz_world *w, const struct pz_material *m)

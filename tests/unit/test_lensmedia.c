@@ -448,7 +448,7 @@ Test(lensmedia, scene_places_medium_and_chooses_device)
 	cr_assert_eq(w.medium_method[0], PZ_PMEDIUM_PATH);
 	char rep[400];
 	pz_world_medium_report(&w, 0, rep, sizeof rep);
-	cr_assert(strstr(rep, "medium 'milk' (inside a lens element)") == rep, "%s", rep);
+	cr_assert(strstr(rep, "medium 'milk' (inside lens element 1, surfaces 1-2)") == rep, "%s", rep);
 	pz_world_release(&w);
 	pz_diag_list_release(&dl);
 	/* the lens model has no solids: the medium is ignored, with a warning */

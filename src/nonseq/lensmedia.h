@@ -46,7 +46,7 @@ bool pz_scene_has_lens_media(const struct pz_scene *s);
 bool pz_world_medium_in_lens(const struct pz_world *w, int k);
 
 /* Where medium k is, for the report: "fills the scene", "inside lens element
- * 1 (surfaces 1-2)" or "inside an object", written to buf (n bytes); buf. */
+ * 1, surfaces 1-2" or "inside an object", written to buf (n bytes); buf. */
 const char *pz_world_medium_place(const struct pz_world *w, int k, char *buf, size_t n);
 
 /*

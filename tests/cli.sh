@@ -412,6 +412,13 @@ fi
 expect 0 "" "$PETZVAL" render tests/data/render/wall-glass.json -o "$T/glass.exr" --threads 1
 expect 1 "tests/data/render/wall-glass-bad.json: /materials/window/glass: error: glass 'N-BK8' is not in any loaded catalogue" \
 	"$PETZVAL" render tests/data/render/wall-glass-bad.json -o "$T/x.exr"
+# a medium in a lens element: the device model, the estimator said; a missing element is located
+expect 0 "petzval render: model 'device' (a medium in a lens element)" \
+	"$PETZVAL" render examples/scenes/dgauss-milky-glare.json -o "$T/milky.exr" --crop 99,49,2,2 --spp 1 --threads 1
+grep -qxF "petzval render: medium 'milky N-SSK2' (inside lens element 1, surfaces 1-2): path tracing (chosen): transport optical depth 0.0292 across 8.75 mm, albedo 1, g 0.9" "$T/err" \
+	&& ok || bad "render: no estimator line for the lens medium: $(cat "$T/err")"
+expect 1 "tests/data/render/milky-bad.json: /media/0/element: error: element 9 is not an element of the lens (1 to 6)" \
+	"$PETZVAL" render tests/data/render/milky-bad.json -o "$T/x.exr"
 # Ctrl-C stops cleanly and writes what is done
 if command -v timeout >/dev/null 2>&1; then
 	timeout --preserve-status -s INT 3 "$PETZVAL" render "$W" -o "$T/int.exr" --spp 100000000 --threads 2 \

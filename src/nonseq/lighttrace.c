@@ -2,6 +2,7 @@
 ** Light tracing and flux bookkeeping (lighttrace.h).
 */
 #include "lighttrace.h"
+#include "lensmedia.h"
 
 #include <math.h>
 #include <string.h>
@@ -108,6 +109,7 @@ struct lt_branch {
 	int events, n_refl;       /* events since it began; reflections at lens surfaces */
 	int refl[2];              /* the lens surfaces of the first two of them, or -1 */
 	bool scatter;
+	int med;                  /* the medium it travels in, or -1 */
 };
 
 #define LT_MAX_BRANCH 64
@@ -128,7 +130,7 @@ static int device_photon(const struct pz_world *w, const double o0[3], const dou
 	struct lt_branch stack[LT_MAX_BRANCH];
 	int top = 0;
 	struct lt_branch b0 = { .from = PZ_NS_FROM_NONE, .beta = flux, .beta0 = flux,
-	                        .refl = { -1, -1 } };
+	                        .refl = { -1, -1 }, .med = w->fill_medium };
 	memcpy(b0.o, o0, sizeof b0.o);
 	memcpy(b0.d, d0, sizeof b0.d);
 	stack[top++] = b0;
@@ -151,6 +153,22 @@ static int device_photon(const struct pz_world *w, const double o0[3], const dou
 				if (splat(w, p[0], p[1], layer, b.beta, wave, inv_wpdf, b.refl, out))
 					return -1;
 				break;
+			}
+			/* bulk scatter in a lens element (lensmedia.h), a diffuse device event;
+			 * a segment in one ends on the element's faces, never on the sensor */
+			if (pz_world_medium_in_lens(w, b.med) &&
+			    pz_medium_flight(w, b.med, wave, h.t, b.o, b.d, &b.beta, NULL, rng)) {
+				b.scatter = true;
+				b.from = (struct pz_ns_from)PZ_NS_FROM_NONE;
+				if (!delta)
+					break;
+				if (++b.events > 4) {
+					double q = fmin(0.95, b.beta / b.beta0);
+					if (!(q > 0.0) || pz_path_rand(rng) >= q)
+						break;
+					b.beta /= q;
+				}
+				continue;
 			}
 			const struct pz_ns_object *ob = pz_ns_object_get(w->sc, h.object);
 			if (!ob || ob->material < 0 || ob->material >= w->n_mat)
@@ -197,6 +215,8 @@ static int device_photon(const struct pz_world *w, const double o0[3], const dou
 				b.scatter = true;
 			if (!delta && b.scatter)
 				break;
+			if (s.event == PZ_EV_SPEC_T || s.event == PZ_EV_DIFF_T)
+				b.med = pz_world_lens_medium_after(w, &h);
 			b.beta *= s.weight;
 			if (++b.events > 4) {
 				double q = fmin(0.95, b.beta / b.beta0);

@@ -180,9 +180,10 @@ int pz_world_from_scene(struct pz_world *w, const struct pz_scene *s, const stru
                         enum pz_model model, struct pz_diag_list *dl);
 
 /* The least model the scene needs: no prescription -> IDEAL; a prescription
- * with a mount file (mounts and their scatter materials) or coated surfaces
- * (COAT) -> DEVICE; else LENS. (The scene's own materials, Lambert walls
- * and the like, are the scene's, not the device's.) */
+ * with a mount file (mounts and their scatter materials), coated surfaces
+ * (COAT) or a medium in a lens element (lensmedia.h) -> DEVICE; else LENS.
+ * (The scene's own materials, Lambert walls and the like, are the scene's,
+ * not the device's.) */
 enum pz_model pz_world_auto_model(const struct pz_scene *s, const struct pz_lens *lens);
 
 /* Point and direction, device frame <-> world. */

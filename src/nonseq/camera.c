@@ -373,6 +373,15 @@ int pz_camera_init_lens(struct pz_camera *c, enum pz_model model, const struct p
 	 * semi-diameter (device.c's default housing radius) */
 	for (int i = 1; i < lens->n_surf - 1; i++)
 		c->housing_r = fmax(c->housing_r, 1.2 * surf_radius(&lens->surf[i]) * c->unit_mm);
+	/* the rear surface's mechanical extent: the largest radius of the
+	 * element it closes (the device's edge cylinder), MEMA included */
+	c->rear_mech_r = c->rear_r;
+	for (int i = rear - 1; i >= 1; i--) {
+		const struct pz_medium *md = pz_lens_medium_after(lens, i);
+		if (!md || md->kind == PZ_MEDIUM_AIR || md->kind == PZ_MEDIUM_MIRROR)
+			break;
+		c->rear_mech_r = fmax(c->rear_mech_r, surf_radius(&lens->surf[i]) * c->unit_mm);
+	}
 	c->front_z = c->sys.org[1][2] * c->unit_mm;
 	c->front_r = surf_radius(&lens->surf[1]) * c->unit_mm;
 	if (!(c->rear_r > 0.0) || !(c->front_r > 0.0)) {
@@ -412,12 +421,12 @@ void pz_camera_release(struct pz_camera *c)
 static void rear_sample(const struct pz_camera *c, double x, double y, const double u[2],
                         double q[2], double *area)
 {
-	if (c->sampling == PZ_SAMPLE_REAR) {
-		double px, py;
+	if (c->sampling == PZ_SAMPLE_REAR || c->sampling == PZ_SAMPLE_REAR_SURFACE) {
+		double px, py, R = c->sampling == PZ_SAMPLE_REAR ? c->housing_r : c->rear_mech_r;
 		concentric_disk(u, &px, &py);
-		q[0] = c->housing_r * px;
-		q[1] = c->housing_r * py;
-		*area = M_PI * c->housing_r * c->housing_r;
+		q[0] = R * px;
+		q[1] = R * py;
+		*area = M_PI * R * R;
 		return;
 	}
 	double r = hypot(x, y);

@@ -31,12 +31,17 @@
 **   is killed. Sampled region: a per-field-band bound of the exit pupil on
 **   the rear vertex plane, found by tracing a grid of rays (pbrt-v4's
 **   RealisticCamera::BoundExitPupil), rotated to the azimuth of the sensor
-**   point; or, for the benchmark baseline (REAR), the whole rear opening of
-**   the device on that plane: a disc of its housing radius, 1.2 times the
-**   largest clear semi-diameter (the device's default housing).
-** - DEVICE: the rear surface's whole mechanical aperture is sampled and the
-**   ray is handed to the nonsequential device (path.c); the camera only
-**   generates it.
+**   point; or, for the benchmark baselines, a disc on that plane: the whole
+**   rear opening of the device (REAR: its housing radius, 1.2 times the
+**   largest clear semi-diameter, the device's default housing) or the whole
+**   rear surface (REAR_SURFACE: its mechanical radius, the largest clear
+**   radius of the rear element or its MEMA).
+** - DEVICE: the rear opening (REAR, the default) or the rear surface
+**   (REAR_SURFACE) is sampled and the ray is handed to the nonsequential
+**   device (path.c); the camera only generates it. With the device's faces
+**   lossless and its other parts absorbing, DEVICE with REAR_SURFACE is
+**   plain Monte Carlo toward the whole rear surface without a ray path: the
+**   baseline of the lens model's ray path (tests/bench/bench_render.c).
 */
 #ifndef PZ_NONSEQ_CAMERA_H
 #define PZ_NONSEQ_CAMERA_H
@@ -71,7 +76,7 @@ struct pz_ideal_lens {
 void pz_ideal_lens_thin(struct pz_ideal_lens *il, double f_mm, double fno);
 
 /* Pupil-sampling region of the lens model. */
-enum pz_lens_sampling { PZ_SAMPLE_PUPIL = 0, PZ_SAMPLE_REAR };
+enum pz_lens_sampling { PZ_SAMPLE_PUPIL = 0, PZ_SAMPLE_REAR, PZ_SAMPLE_REAR_SURFACE };
 
 #define PZ_CAMERA_BANDS 64
 
@@ -92,6 +97,7 @@ struct pz_camera {
 	double *waves_um;             /* the wavelengths of sys's table */
 	double rear_z, rear_r;        /* rear vertex plane and aperture radius, mm */
 	double housing_r;             /* the device's rear opening (REAR sampling), mm */
+	double rear_mech_r;           /* the rear surface's mechanical radius (REAR_SURFACE), mm */
 	double front_z, front_r;      /* surface 1's vertex plane and aperture radius, mm */
 	enum pz_lens_sampling sampling;
 	/* exit-pupil bounds on the rear plane per radial band of the sensor:

@@ -295,8 +295,11 @@ int pz_render(const struct pz_world *w, const struct pz_render_opts *o, struct p
 	c.o = o;
 	c.wv = *w;
 	/* the device integrates over its whole rear opening (docs/paper.md,
-	 * model 3): light from mounts and housing arrives from outside the pupil */
-	c.wv.cam.sampling = w->model == PZ_MODEL_DEVICE ? PZ_SAMPLE_REAR : o->sampling;
+	 * model 3): light from mounts and housing arrives from outside the pupil;
+	 * REAR_SURFACE narrows it to the rear surface (the benchmark baseline) */
+	c.wv.cam.sampling = w->model != PZ_MODEL_DEVICE ? o->sampling
+	                    : o->sampling == PZ_SAMPLE_REAR_SURFACE ? PZ_SAMPLE_REAR_SURFACE
+	                                                            : PZ_SAMPLE_REAR;
 	c.nx = w->sensor.nx;
 	c.ny = w->sensor.ny;
 	c.photometric = w->quantity == PZ_ILLUMINANCE;

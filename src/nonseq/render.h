@@ -51,8 +51,9 @@ struct pz_render_opts {
 	                           * (default 4): chunks of a pass =
 	                           * ceil(lt_chunks_per_spp spp_pass nx ny / 1e6), >= 2 */
 	int flux_photons;         /* flux photons per light chunk (default 256) */
-	enum pz_lens_sampling sampling; /* LENS: PUPIL (ray path) or REAR (baseline);
-	                                 * DEVICE always samples its whole rear opening */
+	enum pz_lens_sampling sampling; /* LENS: PUPIL (ray path), REAR or REAR_SURFACE
+	                                 * (baselines); DEVICE: its whole rear opening,
+	                                 * or REAR_SURFACE */
 	pz_render_progress_fn progress;
 	void *progress_ud;
 	atomic_int *cancel;       /* set non-zero to stop (Ctrl-C); may be NULL */

@@ -1,46 +1,108 @@
 /*
-** Speed against error of the lens model (issue 11, "speed against error"):
-** the RMS error of the image against a long reference render as a function
-** of the render time, for the ray-path mode (camera rays into the traced
-** exit-pupil bound) and for plain Monte Carlo toward the whole rear surface,
-** on the room scene (examples/scenes/room-4m.json) at a reduced resolution,
-** where the scene's own lamp and indirect noise dominates, and on
-** tests/bench/emitting-wall.json, a uniformly emitting wall filling the field
-** (direct emission only), where the lens's transport is all the noise.
-** Both estimators are unbiased, so both converge to the reference; the
-** report gives the time each needs to reach the same relative RMSE and
-** their ratio (the paper reports 10x to 100x for the ray path).
+** Speed against error of the ray path (issue 11, "speed against error";
+** docs/paper.md, model 2): the RMS error of the direct image against a long
+** reference render as a function of the render time, for
+**   ray-path  the lens model, camera rays into the traced exit-pupil bound,
+**             traced sequentially along the ray path (killed when they leave it);
+**   plain-mc  plain Monte Carlo toward the whole rear surface: camera rays to
+**             uniform points of the rear surface's mechanical disc, traced
+**             without a ray path, nonsequentially through the device (the
+**             `device` model's Embree solids, every surface in any order);
+**             refraction only: the optical faces lossless (the lens model's
+**             convention: it has no Fresnel loss), edges, rims and the stop
+**             plate absorbing, no Fresnel splitting, so its direct layer has
+**             the lens model's expectation; a ray that misses is traced until
+**             it is absorbed;
+** and, for information, two more:
+**   rear-path the lens model toward the same rear-surface disc, but along the
+**             ray path (a miss is killed at the first surface it leaves the
+**             path: almost free), which isolates the sampling from the tracing;
+**   housing   plain-mc toward the device's whole rear opening (its housing
+**             radius, what the `device` model samples).
+** Scenes: the room (examples/scenes/room-4m.json), where the scene's own lamp
+** and indirect noise is large, and tests/bench/emitting-wall.json, a uniform
+** emitting wall filling the field (direct emission only), where the lens's
+** transport is all the noise. The light tracer is off in every mode (the
+** room's lamps are outside the field: it adds nothing to the direct layer).
 **
-** Usage: build/bench-render [SCENE] [NX]
+** Each mode runs at 1, 2, 4, ... spp, RUNS times with different seeds; the
+** medians of the time and of the relative RMSE per spp give its curve. The
+** time of each mode to reach a given RMSE is interpolated on it in log-log;
+** the targets are plain-mc's median errors. The reference is the ray-path
+** mode at REF_SPP with its own seed, cached in build/ (its own error is
+** printed: the measured RMSE includes it).
+**
+** Usage: build/bench-render [SCENE] [NX] [MAX_SPP] [RUNS] [REF_SPP]
 */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "cli/cli.h"
+#include "core/alloc.h"
+#include "core/clock.h"
 #include "core/diag.h"
 #include "io/scene.h"
 #include "lens/glass.h"
 #include "lens/zmx.h"
 #include "nonseq/render.h"
 #include "nonseq/world.h"
+#include "seq/surface.h"
 
-static double rmse(const struct pz_render_result *a, const struct pz_render_result *ref,
-                   double *mean)
+enum { M_PATH, M_REARPATH, M_PLAIN, M_HOUSING, N_MODES };
+static const char *const mode_name[N_MODES] = { "ray-path", "rear-path", "plain-mc", "housing" };
+#define MAX_LEV 16
+#define MAX_RUNS 9
+
+static void print_diags(const struct pz_diag_list *dl)
 {
-	size_t n = (size_t)a->nx * (size_t)a->ny;
-	double s = 0.0, m = 0.0;
-	for (size_t p = 0; p < n; p++) {
-		double d = a->xyz[3][3 * p + 1] - ref->xyz[3][3 * p + 1];
-		s += d * d;
-		m += ref->xyz[3][3 * p + 1];
+	for (size_t i = 0; i < dl->n; i++) {
+		char buf[512];
+		pz_diag_format(&dl->v[i], buf, sizeof buf);
+		fprintf(stderr, "%s\n", buf);
 	}
-	*mean = m / n;
-	return sqrt(s / n);
 }
 
-static int render(struct pz_world *w, enum pz_lens_sampling smp, uint64_t spp, uint64_t seed,
-                  struct pz_render_result *r)
+static void loadavg(double *l1)
+{
+	*l1 = NAN;
+	FILE *f = fopen("/proc/loadavg", "r");
+	if (f) {
+		if (fscanf(f, "%lf", l1) != 1)
+			*l1 = NAN;
+		fclose(f);
+	}
+}
+
+static int cmp_d(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+	return x < y ? -1 : x > y;
+}
+
+static double median(double *v, int n)
+{
+	double t[MAX_RUNS];
+	memcpy(t, v, (size_t)n * sizeof *t);
+	qsort(t, (size_t)n, sizeof *t, cmp_d);
+	return n % 2 ? t[n / 2] : 0.5 * (t[n / 2 - 1] + t[n / 2]);
+}
+
+/* Relative RMSE of the direct layer's Y against the reference image. */
+static double rel_rmse(const struct pz_render_result *a, const double *ref, size_t n)
+{
+	double s = 0.0, m = 0.0;
+	for (size_t p = 0; p < n; p++) {
+		double d = a->xyz[0][3 * p + 1] - ref[p];
+		s += d * d;
+		m += ref[p];
+	}
+	return sqrt(s / (double)n) / (m / (double)n);
+}
+
+static int render(const struct pz_world *w, enum pz_lens_sampling smp, uint64_t spp,
+                  uint64_t seed, struct pz_render_result *r)
 {
 	struct pz_render_opts o;
 	pz_render_opts_default(&o);
@@ -48,18 +110,216 @@ static int render(struct pz_world *w, enum pz_lens_sampling smp, uint64_t spp, u
 	o.seed = seed;
 	o.threads = 2;
 	o.sampling = smp;
-	o.flux_photons = 16;
+	o.lt_photons = 0;
+	o.flux_photons = 0;
 	return pz_render(w, &o, r, NULL);
+}
+
+/* The device as plain Monte Carlo: lossless optical faces (the lens model's
+ * convention), no Fresnel splitting; the mount file makes the rest absorb. */
+static void plain_device(struct pz_world *w)
+{
+	w->split_depth = 0;
+	for (int i = 0; i < w->n_mat; i++)
+		if (strcmp(w->mat[i].name, "dielectric") == 0)
+			pz_material_init_fixed(&w->mat[i], w->mat[i].name, 0.0, 1.0);
+}
+
+static bool glass_after(const struct pz_lens *lens, int i)
+{
+	const struct pz_medium *m = pz_lens_medium_after(lens, i);
+	return m && m->kind != PZ_MEDIUM_AIR && m->kind != PZ_MEDIUM_MIRROR;
+}
+
+/*
+** A light-tight absorbing housing for the lens of camera c (a lens of
+** refracting elements, coaxial): every edge, rim and the stop plate absorb;
+** a barrel at the device's housing radius from surface 1 to the rear
+** element; and per element a cell (a tube from its edge out to the barrel
+** between its two rim planes) so that a ray outside an element's edge meets
+** an absorber, as a real lens's spacers make it: without them the default
+** device is open around its elements and light reaches the sensor past them.
+** Written as a mount file (man/petzval-zmx.5) to path. 0 or -1.
+*/
+static int write_plain_mount(const struct pz_camera *c, const char *path)
+{
+	const struct pz_lens *L = c->spec;
+	double u = c->unit_mm, H = c->housing_r / u;
+	int last = L->n_surf - 2;
+	FILE *f = fopen(path, "w");
+	if (!f)
+		return -1;
+	fprintf(f, "{\n  \"version\": 1,\n  \"edge_material\": \"absorber\",\n"
+	           "  \"stop_material\": \"absorber\",\n  \"parts\": [\n");
+	double zr = c->sys.org[last][2] - c->sys.org[1][2], z, zx, zy;
+	if (pz_surf_sag(&c->sys.geom[last], c->rear_r / u, 0.0, &z, &zx, &zy))
+		zr += fmax(z, 0.0);
+	fprintf(f, "    { \"type\": \"tube\", \"name\": \"barrel\", \"kind\": \"housing\", "
+	           "\"material\": \"absorber\", \"surface\": 1, \"r_in\": %.9g, \"r_out\": %.9g, "
+	           "\"z0\": %.9g, \"z1\": %.9g }", H, 1.05 * H, -0.5, zr + 0.5);
+	for (int a = 1; a <= last; a++) {
+		if (glass_after(L, a - 1) || !glass_after(L, a))
+			continue;
+		int b = a;
+		double rm = 0.0;
+		while (b <= last && glass_after(L, b))
+			b++;
+		for (int i = a; i <= b; i++)
+			rm = fmax(rm, L->surf[i].semi_diam);
+		double za = 0.0, zb = c->sys.org[b][2] - c->sys.org[a][2];
+		if (pz_surf_sag(&c->sys.geom[a], L->surf[a].semi_diam, 0.0, &z, &zx, &zy))
+			za = z;
+		if (pz_surf_sag(&c->sys.geom[b], L->surf[b].semi_diam, 0.0, &z, &zx, &zy))
+			zb += z;
+		if (rm < H)
+			fprintf(f, ",\n    { \"type\": \"tube\", \"name\": \"cell %d-%d\", "
+			           "\"material\": \"absorber\", \"surface\": %d, \"r_in\": %.9g, "
+			           "\"r_out\": %.9g, \"z0\": %.9g, \"z1\": %.9g }",
+			        a, b, a, rm, H, fmin(za, zb), fmax(za, zb));
+		a = b;
+	}
+	fprintf(f, "\n  ]\n}\n");
+	return fclose(f) == 0 ? 0 : -1;
+}
+
+/* The reference image (Y of the direct layer), from the cache file or rendered. */
+static double *reference(const struct pz_world *w, const char *scene, uint64_t spp,
+                         double *rel_se, double *secs)
+{
+	int nx = w->sensor.nx, ny = w->sensor.ny;
+	size_t n = (size_t)nx * (size_t)ny;
+	const char *base = strrchr(scene, '/');
+	base = base ? base + 1 : scene;
+	char path[512];
+	snprintf(path, sizeof path, "build/bench-render-ref-%s-%dx%d-%llu.bin", base, nx, ny,
+	         (unsigned long long)spp);
+	double *ref = pz_malloc(2 * n * sizeof *ref);
+	if (!ref)
+		return NULL;
+	FILE *f = fopen(path, "rb");
+	*secs = 0.0;
+	if (!f || fread(ref, sizeof *ref, 2 * n, f) != 2 * n) {
+		if (f)
+			fclose(f);
+		struct pz_render_result r;
+		render(w, PZ_SAMPLE_PUPIL, spp, 99, &r);
+		for (size_t p = 0; p < n; p++) {
+			ref[p] = r.xyz[0][3 * p + 1];
+			ref[n + p] = r.err[0][p];
+		}
+		*secs = r.time_s;
+		pz_render_result_release(&r);
+		char tmp[520];
+		snprintf(tmp, sizeof tmp, "%s.tmp", path);
+		f = fopen(tmp, "wb");
+		if (f) {
+			bool ok = fwrite(ref, sizeof *ref, 2 * n, f) == 2 * n;
+			if (fclose(f) == 0 && ok)
+				rename(tmp, path);
+			else
+				remove(tmp);
+		}
+	} else {
+		fclose(f);
+	}
+	double m = 0.0, v = 0.0;
+	for (size_t p = 0; p < n; p++) {
+		m += ref[p];
+		v += ref[n + p] * ref[n + p];
+	}
+	*rel_se = sqrt(v / (double)n) / (m / (double)n);
+	return ref;
+}
+
+/*
+** The camera alone, over every pixel centre with a (2,3) Halton pupil
+** sequence: the fraction of camera rays the lens passes along the ray path,
+** the mean sampled area, and the time per ray of the sequential trace.
+*/
+static void camera_probe(struct pz_world *w, enum pz_lens_sampling smp, int per_pixel,
+                         double *pass, double *area, double *us)
+{
+	struct pz_camera c = w->cam;
+	c.sampling = smp;
+	int nx = w->sensor.nx, ny = w->sensor.ny;
+	size_t n = (size_t)nx * (size_t)ny * (size_t)per_pixel;
+	double *x = pz_malloc(n * sizeof *x), *y = pz_malloc(n * sizeof *y);
+	double (*u)[2] = pz_malloc(n * sizeof *u);
+	int *wv = pz_calloc(n, sizeof *wv);
+	struct pz_cam_ray *r = pz_malloc(n * sizeof *r);
+	struct pz_ray_batch b = { 0 };
+	size_t k = 0;
+	double a_sum = 0.0;
+	for (int j = 0; j < ny; j++)
+		for (int i = 0; i < nx; i++)
+			for (int s = 0; s < per_pixel; s++, k++) {
+				pz_sensor_point(&w->sensor, i, j, 0.5, 0.5, &x[k], &y[k]);
+				double h2 = 0.0, h3 = 0.0, f = 0.5;
+				for (unsigned q = (unsigned)s + 1; q; q /= 2, f *= 0.5)
+					h2 += f * (q % 2);
+				f = 1.0 / 3.0;
+				for (unsigned q = (unsigned)s + 1; q; q /= 3, f /= 3.0)
+					h3 += f * (q % 3);
+				u[k][0] = h2;
+				u[k][1] = h3;
+			}
+	double t0 = pz_now_s();
+	pz_camera_rays(&c, n, x, y, (const double (*)[2])u, wv, r, &b);
+	*us = (pz_now_s() - t0) / (double)n * 1e6;
+	size_t np = 0;
+	for (size_t q = 0; q < n; q++)
+		np += r[q].weight > 0.0;
+	/* sampled area: the rear disc, or the mean pupil-bound box */
+	if (smp == PZ_SAMPLE_PUPIL) {
+		for (size_t q = 0; q < n; q += (size_t)per_pixel) {
+			double rr = hypot(x[q], y[q]);
+			int kb = (int)(rr / c.sensor_half_diag * PZ_CAMERA_BANDS);
+			kb = kb >= PZ_CAMERA_BANDS ? PZ_CAMERA_BANDS - 1 : kb;
+			a_sum += (c.band[kb][1] - c.band[kb][0]) * (c.band[kb][3] - c.band[kb][2]);
+		}
+		*area = a_sum / (double)(n / (size_t)per_pixel);
+	} else {
+		double R = smp == PZ_SAMPLE_REAR ? c.housing_r : c.rear_mech_r;
+		*area = M_PI * R * R;
+	}
+	*pass = (double)np / (double)n;
+	pz_free(x); pz_free(y); pz_free(u); pz_free(wv); pz_free(r);
+	pz_ray_batch_release(&b);
+}
+
+/* log-log interpolation of the time at which the curve (t, e) reaches target;
+ * *lower set when the first point is already below it (then t[0]: a bound). */
+static double time_at(const double *t, const double *e, int n, double target, bool *lower)
+{
+	*lower = false;
+	if (e[0] <= target) {
+		*lower = true;
+		return t[0];
+	}
+	for (int k = 1; k < n; k++)
+		if (e[k] <= target) {
+			double a = log(e[k - 1] / target) / log(e[k - 1] / e[k]);
+			return exp(log(t[k - 1]) + a * (log(t[k]) - log(t[k - 1])));
+		}
+	return NAN;
 }
 
 int main(int argc, char **argv)
 {
 	const char *path = argc > 1 ? argv[1] : "examples/scenes/room-4m.json";
-	int nx = argc > 2 ? atoi(argv[2]) : 60;
+	int nx = argc > 2 ? atoi(argv[2]) : 48;
+	int max_spp = argc > 3 ? atoi(argv[3]) : 64;
+	int runs = argc > 4 ? atoi(argv[4]) : 3;
+	uint64_t ref_spp = argc > 5 ? (uint64_t)atoll(argv[5]) : 1024;
+	if (runs < 1)
+		runs = 1;
+	if (runs > MAX_RUNS)
+		runs = MAX_RUNS;
 	struct pz_diag_list dl;
 	pz_diag_list_init(&dl);
 	struct pz_scene *s;
 	if (pz_scene_read_file(path, &s, &dl) || pz_scene_load_assets(s, &dl)) {
+		print_diags(&dl);
 		fprintf(stderr, "bench-render: cannot read %s\n", path);
 		return 1;
 	}
@@ -71,94 +331,131 @@ int main(int argc, char **argv)
 	if (!s->camera.zmx_path || pz_zmx_read_file(s->camera.zmx_path, NULL, &L, &dl) ||
 	    pz_glass_library_add_dir(g, "prescriptions/catalogs", &dl) ||
 	    pz_lens_resolve_media(L, g, &dl)) {
+		print_diags(&dl);
 		fprintf(stderr, "bench-render: cannot read the scene's lens\n");
 		return 1;
 	}
-	struct pz_world w;
-	if (pz_world_from_scene(&w, s, L, PZ_MODEL_LENS, &dl)) {
-		for (size_t i = 0; i < dl.n; i++) {
-			char buf[512];
-			pz_diag_format(&dl.v[i], buf, sizeof buf);
-			fprintf(stderr, "%s\n", buf);
-		}
+	struct pz_world wl, wd;
+	if (pz_world_from_scene(&wl, s, L, PZ_MODEL_LENS, &dl)) {
+		print_diags(&dl);
 		return 1;
 	}
-	/* the reference: ray-path mode, many samples, its own seed */
-	uint64_t ref_spp = 1024;
-	struct pz_render_result ref;
-	render(&w, PZ_SAMPLE_PUPIL, ref_spp, 99, &ref);
-	printf("speed against error, %s, %dx%d pixels, lens model, 2 threads\n", path, w.sensor.nx,
-	       w.sensor.ny);
-	printf("reference: ray path, %llu spp, %.1f s\n\n", (unsigned long long)ref_spp, ref.time_s);
-	printf("%-9s %6s %10s %12s\n", "mode", "spp", "time_s", "rel_rmse");
-	const char *names[2] = { "ray-path", "rear" };
-	double t_at[2] = { NAN, NAN }, target = NAN;
-	double tt[2][8], ee[2][8];
-	(void)0;
-	int nn[2] = { 0, 0 };
-	for (int m = 0; m < 2; m++) {
-		for (uint64_t spp = 1; spp <= 64u; spp *= 2) {
-			struct pz_render_result r;
-			render(&w, m == 0 ? PZ_SAMPLE_PUPIL : PZ_SAMPLE_REAR, spp, 1, &r);
-			double mean, e = rmse(&r, &ref, &mean);
-			printf("%-9s %6llu %10.3f %12.5f\n", names[m], (unsigned long long)spp, r.time_s,
-			       e / mean);
-			tt[m][nn[m]] = r.time_s;
-			ee[m][nn[m]] = e / mean;
-			nn[m]++;
-			pz_render_result_release(&r);
+	const char *mount = "build/bench-render-plain.mount.json";
+	pz_free(s->camera.mount_path);
+	s->camera.mount_path = pz_strdup(mount);
+	if (write_plain_mount(&wl.cam, mount) || pz_world_from_scene(&wd, s, L, PZ_MODEL_DEVICE, &dl)) {
+		print_diags(&dl);
+		fprintf(stderr, "bench-render: cannot build the plain device (%s)\n", mount);
+		return 1;
+	}
+	plain_device(&wd);
+	const struct pz_world *mw[N_MODES] = { &wl, &wl, &wd, &wd };
+	const enum pz_lens_sampling ms[N_MODES] = { PZ_SAMPLE_PUPIL, PZ_SAMPLE_REAR_SURFACE,
+	                                            PZ_SAMPLE_REAR_SURFACE, PZ_SAMPLE_REAR };
+	size_t np = (size_t)wl.sensor.nx * (size_t)wl.sensor.ny;
+	double l0;
+	loadavg(&l0);
+	printf("speed against error, %s, %dx%d pixels, one wavelength per path, 2 threads, "
+	       "%d runs per point (seeds 1..%d), load average %.2f at the start\n",
+	       path, wl.sensor.nx, wl.sensor.ny, runs, runs, l0);
+
+	/* the camera alone */
+	printf("\ncamera rays alone (the pixel centres, 16 pupil samples each, one thread):\n");
+	printf("%-10s %12s %10s %12s\n", "sampling", "area_mm2", "passing", "us_per_ray");
+	const enum pz_lens_sampling cs[3] = { PZ_SAMPLE_PUPIL, PZ_SAMPLE_REAR_SURFACE, PZ_SAMPLE_REAR };
+	const char *cn[3] = { "pupil", "rear", "housing" };
+	double c_pass[3], c_area[3], c_us[3];
+	for (int k = 0; k < 3; k++) {
+		camera_probe(&wl, cs[k], 16, &c_pass[k], &c_area[k], &c_us[k]);
+		printf("%-10s %12.1f %10.4f %12.3f\n", cn[k], c_area[k], c_pass[k], c_us[k]);
+	}
+	printf("passing area (area x passing): pupil %.1f, rear %.1f, housing %.1f mm^2; "
+	       "rear disc radius %.3f mm, housing %.3f mm\n",
+	       c_area[0] * c_pass[0], c_area[1] * c_pass[1], c_area[2] * c_pass[2],
+	       wl.cam.rear_mech_r, wl.cam.housing_r);
+
+	/* the reference */
+	double ref_se, ref_s;
+	double *ref = reference(&wl, path, ref_spp, &ref_se, &ref_s);
+	if (!ref)
+		return 1;
+	printf("\nreference: ray path, %llu spp, seed 99%s%.1f s; its estimated relative RMS "
+	       "error %.5f\n", (unsigned long long)ref_spp, ref_s > 0.0 ? ", " : " (cached file), ",
+	       ref_s, ref_se);
+
+	/* the curves */
+	int nlev = 0;
+	int spp_of[MAX_LEV];
+	for (int spp = 1; spp <= max_spp && nlev < MAX_LEV; spp *= 2)
+		spp_of[nlev++] = spp;
+	double T[N_MODES][MAX_LEV], E[N_MODES][MAX_LEV], SEG[N_MODES][MAX_LEV], MEAN[N_MODES];
+	printf("\n%-10s %6s %10s %10s %12s %12s %10s\n", "mode", "spp", "time_s", "rel_rmse",
+	       "us/sample", "seg/sample", "mean/ref");
+	for (int m = 0; m < N_MODES; m++) {
+		MEAN[m] = 0.0;
+		for (int k = 0; k < nlev; k++) {
+			double tt[MAX_RUNS], ee[MAX_RUNS], sg[MAX_RUNS], mr[MAX_RUNS];
+			for (int q = 0; q < runs; q++) {
+				struct pz_render_result r;
+				render(mw[m], ms[m], (uint64_t)spp_of[k], (uint64_t)(q + 1), &r);
+				tt[q] = r.time_s;
+				ee[q] = rel_rmse(&r, ref, np);
+				sg[q] = (double)r.stats.segments / ((double)np * spp_of[k]);
+				double a = 0.0, b = 0.0;
+				for (size_t p = 0; p < np; p++) {
+					a += r.xyz[0][3 * p + 1];
+					b += ref[p];
+				}
+				mr[q] = a / b;
+				pz_render_result_release(&r);
+			}
+			T[m][k] = median(tt, runs);
+			E[m][k] = median(ee, runs);
+			SEG[m][k] = median(sg, runs);
+			if (k == nlev - 1)
+				MEAN[m] = median(mr, runs);
+			printf("%-10s %6d %10.3f %10.5f %12.3f %12.2f %10.5f\n", mode_name[m], spp_of[k],
+			       T[m][k], E[m][k], T[m][k] / ((double)np * spp_of[k]) * 2e6, SEG[m][k],
+			       median(mr, runs));
+			fflush(stdout);
 		}
 	}
-	/* the target: the rear mode's best error; the time of each mode to reach
-	 * it, interpolated in log-log (error ~ time^-1/2) */
-	target = ee[1][nn[1] - 1];
-	for (int m = 0; m < 2; m++) {
-		for (int k = 0; k < nn[m]; k++)
-			if (ee[m][k] <= target) {
-				if (k == 0) {
-					/* extrapolate back along error ~ t^-1/2 */
-					t_at[m] = tt[m][0] * pow(ee[m][0] / target, 2.0);
-				} else {
-					double a = log(ee[m][k - 1] / target) / log(ee[m][k - 1] / ee[m][k]);
-					t_at[m] = exp(log(tt[m][k - 1]) + a * (log(tt[m][k]) - log(tt[m][k - 1])));
-				}
-				break;
-			}
-	}
-	printf("\nrelative RMSE %.4f: ray path %.3f s, rear surface %.3f s: %.1fx sooner\n", target,
-	       t_at[0], t_at[1], t_at[1] / t_at[0]);
-	/* the camera alone: the variance of one ray's pupil weight at the centre
-	 * and the corner of the sensor (what the ray path saves before the scene
-	 * adds its own noise) */
-	printf("\ncamera rays alone (200000 per point, one wavelength):\n");
-	printf("%-9s %8s %8s %10s\n", "mode", "point", "passing", "rel_std");
-	double var[2][2];
-	for (int m = 0; m < 2; m++) {
-		w.cam.sampling = m == 0 ? PZ_SAMPLE_PUPIL : PZ_SAMPLE_REAR;
-		for (int e = 0; e < 2; e++) {
-			double x = e ? -0.35 * w.sensor.width : 0.0, y = e ? 0.35 * w.sensor.height : 0.0;
-			double s1 = 0.0, s2 = 0.0;
-			int n = 200000, pass = 0;
-			for (int i = 0; i < n; i++) {
-				double u[2] = { fmod(i * 0.7548776662466927, 1.0), fmod(i * 0.5698402909980532, 1.0) };
-				struct pz_cam_ray cr;
-				double v = 0.0;
-				if (pz_camera_ray(&w.cam, x, y, u, 0, &cr)) {
-					v = cr.weight;
-					pass++;
-				}
-				s1 += v;
-				s2 += v * v;
-			}
-			double mean = s1 / n, sd = sqrt(s2 / n - mean * mean) / mean;
-			var[m][e] = sd * sd;
-			printf("%-9s %8s %8.3f %10.3f\n", names[m], e ? "0.7 diag" : "centre", (double)pass / n, sd);
+	/* the time of each mode to reach plain-mc's errors */
+	printf("\ntime to reach plain-mc's median RMSE at each of its spp (2 threads; us/sample "
+	       "above is thread-seconds):\n");
+	printf("%8s %10s", "plain_spp", "rel_rmse");
+	for (int m = 0; m < N_MODES; m++)
+		printf(" %10s", mode_name[m]);
+	printf(" %12s %12s\n", "plain/path", "rearpath/path");
+	for (int k = 0; k < nlev; k++) {
+		double target = E[M_PLAIN][k], t[N_MODES];
+		bool lo[N_MODES];
+		printf("%8d %10.5f", spp_of[k], target);
+		for (int m = 0; m < N_MODES; m++) {
+			t[m] = time_at(T[m], E[m], nlev, target, &lo[m]);
+			printf(" %9.3f%s", t[m], lo[m] ? "<" : " ");
 		}
+		printf(" %11.1f%s %11.1f%s\n", t[M_PLAIN] / t[M_PATH], lo[M_PATH] ? ">" : " ",
+		       t[M_REARPATH] / t[M_PATH], lo[M_PATH] ? ">" : " ");
 	}
-	printf("variance ratio rear / ray path: %.1f (centre), %.1f (0.7 of the corner)\n", var[1][0] / var[0][0],
-	       var[1][1] / var[0][1]);
-	pz_render_result_release(&ref);
-	pz_world_release(&w);
+	printf("(\"<\": that mode's 1 spp is already below the target, its 1 spp time is given, "
+	       "the ratio is a lower bound \">\")\n");
+	printf("mean of the direct image over the reference at %d spp: ", spp_of[nlev - 1]);
+	for (int m = 0; m < N_MODES; m++)
+		printf("%s %.5f%s", mode_name[m], MEAN[m], m + 1 < N_MODES ? ", " : "\n");
+	/* convergence order: the slope of log error against log spp over the last levels */
+	printf("error slope d log(rmse) / d log(spp), last 4 levels: ");
+	for (int m = 0; m < N_MODES; m++) {
+		int k0 = nlev > 4 ? nlev - 4 : 0;
+		double sl = log(E[m][nlev - 1] / E[m][k0]) / log((double)spp_of[nlev - 1] / spp_of[k0]);
+		printf("%s %.2f%s", mode_name[m], sl, m + 1 < N_MODES ? ", " : "\n");
+	}
+	double l1;
+	loadavg(&l1);
+	printf("load average %.2f at the end\n", l1);
+	pz_free(ref);
+	pz_world_release(&wl);
+	pz_world_release(&wd);
 	pz_lens_free(L);
 	pz_glass_library_free(g);
 	pz_scene_free(s);

@@ -38,6 +38,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "cli/cli.h"
 #include "core/alloc.h"
@@ -46,6 +47,7 @@
 #include "io/scene.h"
 #include "lens/glass.h"
 #include "lens/zmx.h"
+#include "nonseq/material.h"
 #include "nonseq/render.h"
 #include "nonseq/world.h"
 #include "seq/surface.h"
@@ -73,6 +75,15 @@ static void loadavg(double *l1)
 			*l1 = NAN;
 		fclose(f);
 	}
+}
+
+/* CPU seconds of the process (all threads): less sensitive than the wall
+ * clock to the other jobs of a shared machine. */
+static double cpu_s(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 static int cmp_d(const void *a, const void *b)
@@ -122,7 +133,7 @@ static void plain_device(struct pz_world *w)
 	w->split_depth = 0;
 	for (int i = 0; i < w->n_mat; i++)
 		if (strcmp(w->mat[i].name, "dielectric") == 0)
-			pz_material_init_fixed(&w->mat[i], w->mat[i].name, 0.0, 1.0);
+			pz_material_init_fixed(&w->mat[i], "dielectric", 0.0, 1.0);
 }
 
 static bool glass_after(const struct pz_lens *lens, int i)
@@ -263,9 +274,9 @@ static void camera_probe(struct pz_world *w, enum pz_lens_sampling smp, int per_
 				u[k][0] = h2;
 				u[k][1] = h3;
 			}
-	double t0 = pz_now_s();
+	double t0 = cpu_s();
 	pz_camera_rays(&c, n, x, y, (const double (*)[2])u, wv, r, &b);
-	*us = (pz_now_s() - t0) / (double)n * 1e6;
+	*us = (cpu_s() - t0) / (double)n * 1e6;
 	size_t np = 0;
 	for (size_t q = 0; q < n; q++)
 		np += r[q].weight > 0.0;
@@ -307,10 +318,10 @@ static double time_at(const double *t, const double *e, int n, double target, bo
 int main(int argc, char **argv)
 {
 	const char *path = argc > 1 ? argv[1] : "examples/scenes/room-4m.json";
-	int nx = argc > 2 ? atoi(argv[2]) : 48;
-	int max_spp = argc > 3 ? atoi(argv[3]) : 64;
+	int nx = argc > 2 ? atoi(argv[2]) : 96;
+	int max_spp = argc > 3 ? atoi(argv[3]) : 32;
 	int runs = argc > 4 ? atoi(argv[4]) : 3;
-	uint64_t ref_spp = argc > 5 ? (uint64_t)atoll(argv[5]) : 1024;
+	uint64_t ref_spp = argc > 5 ? (uint64_t)atoll(argv[5]) : 2048;
 	if (runs < 1)
 		runs = 1;
 	if (runs > MAX_RUNS)
@@ -360,7 +371,7 @@ int main(int argc, char **argv)
 	       path, wl.sensor.nx, wl.sensor.ny, runs, runs, l0);
 
 	/* the camera alone */
-	printf("\ncamera rays alone (the pixel centres, 16 pupil samples each, one thread):\n");
+	printf("\ncamera rays alone (the pixel centres, 16 pupil samples each, one thread, CPU time):\n");
 	printf("%-10s %12s %10s %12s\n", "sampling", "area_mm2", "passing", "us_per_ray");
 	const enum pz_lens_sampling cs[3] = { PZ_SAMPLE_PUPIL, PZ_SAMPLE_REAR_SURFACE, PZ_SAMPLE_REAR };
 	const char *cn[3] = { "pupil", "rear", "housing" };
@@ -383,60 +394,65 @@ int main(int argc, char **argv)
 	       "error %.5f\n", (unsigned long long)ref_spp, ref_s > 0.0 ? ", " : " (cached file), ",
 	       ref_s, ref_se);
 
-	/* the curves */
+	/* the curves: the modes interleaved within each level and run, so that a
+	 * change of the machine's load falls on all of them alike */
 	int nlev = 0;
 	int spp_of[MAX_LEV];
 	for (int spp = 1; spp <= max_spp && nlev < MAX_LEV; spp *= 2)
 		spp_of[nlev++] = spp;
-	double T[N_MODES][MAX_LEV], E[N_MODES][MAX_LEV], SEG[N_MODES][MAX_LEV], MEAN[N_MODES];
-	printf("\n%-10s %6s %10s %10s %12s %12s %10s\n", "mode", "spp", "time_s", "rel_rmse",
-	       "us/sample", "seg/sample", "mean/ref");
-	for (int m = 0; m < N_MODES; m++) {
-		MEAN[m] = 0.0;
-		for (int k = 0; k < nlev; k++) {
-			double tt[MAX_RUNS], ee[MAX_RUNS], sg[MAX_RUNS], mr[MAX_RUNS];
-			for (int q = 0; q < runs; q++) {
+	static double tt[N_MODES][MAX_LEV][MAX_RUNS], ww[N_MODES][MAX_LEV][MAX_RUNS],
+		ee[N_MODES][MAX_LEV][MAX_RUNS], sg[N_MODES][MAX_LEV][MAX_RUNS],
+		mr[N_MODES][MAX_LEV][MAX_RUNS];
+	for (int k = 0; k < nlev; k++)
+		for (int q = 0; q < runs; q++)
+			for (int m = 0; m < N_MODES; m++) {
 				struct pz_render_result r;
+				double c0 = cpu_s();
 				render(mw[m], ms[m], (uint64_t)spp_of[k], (uint64_t)(q + 1), &r);
-				tt[q] = r.time_s;
-				ee[q] = rel_rmse(&r, ref, np);
-				sg[q] = (double)r.stats.segments / ((double)np * spp_of[k]);
+				tt[m][k][q] = cpu_s() - c0;
+				ww[m][k][q] = r.time_s;
+				ee[m][k][q] = rel_rmse(&r, ref, np);
+				sg[m][k][q] = (double)r.stats.segments / ((double)np * spp_of[k]);
 				double a = 0.0, b = 0.0;
 				for (size_t p = 0; p < np; p++) {
 					a += r.xyz[0][3 * p + 1];
 					b += ref[p];
 				}
-				mr[q] = a / b;
+				mr[m][k][q] = a / b;
 				pz_render_result_release(&r);
 			}
-			T[m][k] = median(tt, runs);
-			E[m][k] = median(ee, runs);
-			SEG[m][k] = median(sg, runs);
-			if (k == nlev - 1)
-				MEAN[m] = median(mr, runs);
-			printf("%-10s %6d %10.3f %10.5f %12.3f %12.2f %10.5f\n", mode_name[m], spp_of[k],
-			       T[m][k], E[m][k], T[m][k] / ((double)np * spp_of[k]) * 2e6, SEG[m][k],
-			       median(mr, runs));
-			fflush(stdout);
+	double T[N_MODES][MAX_LEV], W[N_MODES][MAX_LEV], E[N_MODES][MAX_LEV], MEAN[N_MODES];
+	printf("\n%-10s %6s %10s %10s %10s %12s %12s %10s\n", "mode", "spp", "cpu_s", "wall_s",
+	       "rel_rmse", "cpu_us/smp", "seg/sample", "mean/ref");
+	for (int m = 0; m < N_MODES; m++)
+		for (int k = 0; k < nlev; k++) {
+			T[m][k] = median(tt[m][k], runs);
+			W[m][k] = median(ww[m][k], runs);
+			E[m][k] = median(ee[m][k], runs);
+			MEAN[m] = median(mr[m][k], runs);
+			printf("%-10s %6d %10.3f %10.3f %10.5f %12.3f %12.2f %10.5f\n", mode_name[m],
+			       spp_of[k], T[m][k], W[m][k], E[m][k], T[m][k] / ((double)np * spp_of[k]) * 1e6,
+			       median(sg[m][k], runs), MEAN[m]);
 		}
-	}
 	/* the time of each mode to reach plain-mc's errors */
-	printf("\ntime to reach plain-mc's median RMSE at each of its spp (2 threads; us/sample "
-	       "above is thread-seconds):\n");
-	printf("%8s %10s", "plain_spp", "rel_rmse");
+	printf("\nCPU time (both threads) to reach plain-mc's median RMSE at each of its spp:\n");
+	printf("%9s %10s", "plain_spp", "rel_rmse");
 	for (int m = 0; m < N_MODES; m++)
 		printf(" %10s", mode_name[m]);
-	printf(" %12s %12s\n", "plain/path", "rearpath/path");
+	printf(" %11s %13s %11s\n", "plain/path", "rearpath/path", "wall: p/p");
 	for (int k = 0; k < nlev; k++) {
-		double target = E[M_PLAIN][k], t[N_MODES];
-		bool lo[N_MODES];
-		printf("%8d %10.5f", spp_of[k], target);
+		double target = E[M_PLAIN][k], t[N_MODES], tw[2];
+		bool lo[N_MODES], lw;
+		printf("%9d %10.5f", spp_of[k], target);
 		for (int m = 0; m < N_MODES; m++) {
 			t[m] = time_at(T[m], E[m], nlev, target, &lo[m]);
 			printf(" %9.3f%s", t[m], lo[m] ? "<" : " ");
 		}
-		printf(" %11.1f%s %11.1f%s\n", t[M_PLAIN] / t[M_PATH], lo[M_PATH] ? ">" : " ",
-		       t[M_REARPATH] / t[M_PATH], lo[M_PATH] ? ">" : " ");
+		tw[0] = time_at(W[M_PATH], E[M_PATH], nlev, target, &lw);
+		tw[1] = time_at(W[M_PLAIN], E[M_PLAIN], nlev, target, &lw);
+		printf(" %10.1f%s %12.1f%s %10.1f%s\n", t[M_PLAIN] / t[M_PATH], lo[M_PATH] ? ">" : " ",
+		       t[M_REARPATH] / t[M_PATH], lo[M_PATH] ? ">" : " ", tw[1] / tw[0],
+		       lo[M_PATH] ? ">" : " ");
 	}
 	printf("(\"<\": that mode's 1 spp is already below the target, its 1 spp time is given, "
 	       "the ratio is a lower bound \">\")\n");
@@ -449,6 +465,49 @@ int main(int argc, char **argv)
 		int k0 = nlev > 4 ? nlev - 4 : 0;
 		double sl = log(E[m][nlev - 1] / E[m][k0]) / log((double)spp_of[nlev - 1] / spp_of[k0]);
 		printf("%s %.2f%s", mode_name[m], sl, m + 1 < N_MODES ? ", " : "\n");
+	}
+	/* where the ratio comes from: the variance ratio at equal samples and the
+	 * cost ratio per sample, at the largest spp (their product is the ratio
+	 * at a common error when both fall alike) */
+	{
+		int k = nlev - 1;
+		double vr = pow(E[M_PLAIN][k] / E[M_PATH][k], 2.0), cr = T[M_PLAIN][k] / T[M_PATH][k];
+		double vr2 = pow(E[M_REARPATH][k] / E[M_PATH][k], 2.0), cr2 = T[M_REARPATH][k] / T[M_PATH][k];
+		printf("at %d spp: plain-mc / ray-path variance %.2f x time %.2f = %.1f; "
+		       "rear-path / ray-path variance %.2f x time %.2f = %.1f\n", spp_of[k], vr, cr,
+		       vr * cr, vr2, cr2, vr2 * cr2);
+		/* per sample, thread-seconds: the scene path's share from the rear-path
+		 * mode, whose lens cost is the sequential trace alone */
+		printf("per camera sample (CPU us): ray-path %.2f, rear-path %.2f, plain-mc %.2f; "
+		       "sequential camera trace alone %.2f (pupil) %.2f (rear) per ray\n",
+		       T[M_PATH][k] * 1e6 / ((double)np * spp_of[k]),
+		       T[M_REARPATH][k] * 1e6 / ((double)np * spp_of[k]),
+		       T[M_PLAIN][k] * 1e6 / ((double)np * spp_of[k]), c_us[0], c_us[1]);
+	}
+	/* the conventions: the device's default faces (Fresnel, "dielectric") lose
+	 * R at each air-glass surface, which the lens model does not */
+	{
+		int k = nlev - 1;
+		for (int i = 0; i < wd.n_mat; i++)
+			if (strcmp(wd.mat[i].name, "dielectric") == 0)
+				pz_material_init_dielectric(&wd.mat[i], "dielectric");
+		struct pz_render_result r;
+		render(&wd, PZ_SAMPLE_REAR_SURFACE, (uint64_t)spp_of[k], 1, &r);
+		double a = 0.0, b = 0.0, t = 1.0;
+		for (size_t p = 0; p < np; p++) {
+			a += r.xyz[0][3 * p + 1];
+			b += ref[p];
+		}
+		pz_render_result_release(&r);
+		const struct pz_lens *Ls = wl.cam.spec;
+		for (int i = 1; i < Ls->n_surf - 1; i++) {
+			double n1 = pz_lens_index_at(Ls, i - 1, 0.5876), n2 = pz_lens_index_at(Ls, i, 0.5876);
+			if (isfinite(n1) && isfinite(n2) && fabs(n1 - n2) > 1e-9)
+				t *= 1.0 - pz_fresnel(n1, n2, 1.0, NULL, NULL);
+		}
+		printf("device with its default Fresnel faces (no splitting), %d spp: direct / reference "
+		       "%.4f; product of (1 - R) at normal incidence (d line) %.4f: the lens model has "
+		       "no Fresnel loss, plain-mc's faces are lossless to match it\n", spp_of[k], a / b, t);
 	}
 	double l1;
 	loadavg(&l1);

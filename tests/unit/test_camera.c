@@ -287,3 +287,166 @@ Test(camera, lens_point_spot)
 	pz_lens_free(S);
 	done(L);
 }
+
+/*
+** Plain Monte Carlo toward the whole rear surface (the speed benchmark's
+** baseline, tests/bench/bench_render.c) against the ray path, through the
+** Olympus Zuiko 100 mm f/2.8 focused at infinity, on a uniform wall at
+** infinity:
+** - the lens model's camera toward the rear surface's disc (REAR_SURFACE)
+**   passes the fraction of rays the area ratio says: on axis the rays that
+**   pass fill a disc on the rear vertex plane whose radius is found here by
+**   bisection with the sequential tracer alone, and the fraction is its area
+**   over the rear surface's mechanical disc (13.15 mm, the rear element's
+**   largest semi-diameter);
+** - the device model toward the same disc, traced nonsequentially through the
+**   Embree solids without a ray path (faces lossless, every other part
+**   absorbing in a light-tight housing, no Fresnel splitting), gives the lens
+**   model's image with rays into its exit-pupil bound along the ray path:
+**   two transports that share no tracing code agree within their errors.
+** The wall's spectrum is the wavelength sampling density over ybar, so that
+** every sample carries the same luminance: the images' noise is the lens's
+** transport alone.
+*/
+static const char zuiko_housing[] =
+	"{ \"version\": 1, \"edge_material\": \"absorber\", \"stop_material\": \"absorber\",\n"
+	"  \"parts\": [\n"
+	/* the barrel at the default housing radius, 1.2 x 18.31, and one cell per
+	 * element from its edge to the barrel between its rim planes (the rims'
+	 * sags at the semi-diameters, surface frames of the element's first surface) */
+	"  { \"type\": \"tube\", \"material\": \"absorber\", \"surface\": 1, \"r_in\": 21.972,"
+	"    \"r_out\": 23.07, \"z0\": -0.5, \"z1\": 50.88 },\n"
+	"  { \"type\": \"tube\", \"material\": \"absorber\", \"surface\": 1, \"r_in\": 18.31,"
+	"    \"r_out\": 21.972, \"z0\": 4.42308363, \"z1\": 5.44269465 },\n"
+	"  { \"type\": \"tube\", \"material\": \"absorber\", \"surface\": 3, \"r_in\": 17.26,"
+	"    \"r_out\": 21.972, \"z0\": 5.02964391, \"z1\": 6.42309989 },\n"
+	"  { \"type\": \"tube\", \"material\": \"absorber\", \"surface\": 5, \"r_in\": 15.98,"
+	"    \"r_out\": 21.972, \"z0\": 3.98138301, \"z1\": 8.79220598 },\n"
+	"  { \"type\": \"tube\", \"material\": \"absorber\", \"surface\": 7, \"r_in\": 13.185,"
+	"    \"r_out\": 21.972, \"z0\": 1.0350027, \"z1\": 7.35326009 },\n"
+	"  { \"type\": \"tube\", \"material\": \"absorber\", \"surface\": 10, \"r_in\": 13.15,"
+	"    \"r_out\": 21.972, \"z0\": 1.34703203, \"z1\": 2.95089119 } ] }\n";
+
+/* The wall's spectrum table: sampling density / ybar where ybar > 1e-3. */
+static double flat_w[471], flat_v[471];
+
+static void wall_world(struct pz_world *w, struct pz_camera *c, const struct pz_sensor *s,
+                       const struct pz_mount *m)
+{
+	cr_assert_eq(pz_world_init(w, NULL), 0);
+	for (int i = 0; i < 471; i++) {
+		flat_w[i] = 0.360 + 0.001 * i;
+		double y = pz_cie_y(flat_w[i]);
+		flat_v[i] = y > 1e-3 ? pz_spectrum_wave_pdf(flat_w[i]) / y : 0.0;
+	}
+	struct pz_light l;
+	pz_light_init(&l, PZ_LIGHT_RECT, "wall");
+	l.pos[2] = -1e5;
+	const double ax[3] = { 0, 0, 1 }, rx[3] = { 1, 0, 0 };
+	cr_assert_eq(pz_light_set_frame(&l, ax, rx), 0);
+	l.width_mm = l.height_mm = 1e6;
+	l.unit = PZ_LIGHT_NITS;
+	l.value = 100.0;
+	pz_spectrum_init_table(&l.spectrum, flat_w, flat_v, 471);
+	cr_assert_geq(pz_world_add_light(w, &l, NULL), 0);
+	struct pz_diag_list dl;
+	pz_diag_list_init(&dl);
+	cr_assert_eq(pz_world_set_camera(w, c, NULL, s, m, &dl), 0);
+	pz_diag_list_release(&dl);
+	w->hero_waves = 1;
+	w->split_depth = 0;
+	/* the device's faces lossless, as the lens model (it has no Fresnel loss) */
+	for (int i = 0; i < w->n_mat; i++)
+		if (strcmp(w->mat[i].name, "dielectric") == 0)
+			pz_material_init_fixed(&w->mat[i], "dielectric", 0.0, 1.0);
+	cr_assert_eq(pz_world_commit(w, NULL), 0);
+}
+
+Test(camera, plain_mc_matches_ray_path)
+{
+	struct pz_lens *L = load("prescriptions/olympus_zuiko_100mm_f2.8.zmx");
+	const double wv[1] = { 0.5876 };
+	struct pz_camera cl, cd;
+	cr_assert_eq(pz_camera_init_lens(&cl, PZ_MODEL_LENS, L, wv, 1, 21.63, NULL), PZ_OK);
+	cr_assert_eq(pz_camera_init_lens(&cd, PZ_MODEL_DEVICE, L, wv, 1, 21.63, NULL), PZ_OK);
+	cr_assert_float_eq(cl.rear_mech_r, 13.15, 1e-9, "rear disc radius %g", cl.rear_mech_r);
+
+	/* the passing disc on axis: bisection on the rear-plane radius with the
+	 * sequential tracer along the camera's backward ray path */
+	double lo = 0.0, hi = cl.rear_mech_r;
+	struct pz_ray_batch b;
+	cr_assert_eq(pz_ray_batch_init(&b, 1), 0);
+	struct pz_trace_opts to = { 1, true, false, false };
+	for (int it = 0; it < 50; it++) {
+		double q = 0.5 * (lo + hi);
+		double p[3] = { 0, 0, cl.sensor_z }, d[3] = { q, 0, cl.rear_z - cl.sensor_z };
+		pz_ray_batch_set(&b, 0, p, d, 0);
+		b.count = 1;
+		pz_trace_run(&cl.sys, &cl.back, &to, &b);
+		if (b.status[0] == PZ_RAY_OK)
+			lo = q;
+		else
+			hi = q;
+	}
+	pz_ray_batch_release(&b);
+	double area_ratio = lo * lo / (cl.rear_mech_r * cl.rear_mech_r);
+	cl.sampling = PZ_SAMPLE_REAR_SURFACE;
+	int n = 200000, pass = 0;
+	for (int i = 0; i < n; i++) {
+		double u[2] = { fmod(0.5 + i * 0.7548776662466927, 1.0),
+		                fmod(0.5 + i * 0.5698402909980532, 1.0) };
+		struct pz_cam_ray r;
+		pass += pz_camera_ray(&cl, 0.0, 0.0, u, 0, &r);
+	}
+	double frac = (double)pass / n;
+	cr_log_info("on axis: passing disc %.4f mm, area ratio %.5f, fraction passing %.5f", lo,
+	            area_ratio, frac);
+	cr_assert(area_ratio > 0.2 && area_ratio < 0.6, "area ratio %g", area_ratio);
+	/* binomial error (an upper bound for the quasi-random points), 4 of them */
+	cr_assert(fabs(frac - area_ratio) < 4.0 * sqrt(area_ratio * (1.0 - area_ratio) / n),
+	          "fraction passing %.5f, area ratio %.5f", frac, area_ratio);
+	cl.sampling = PZ_SAMPLE_PUPIL;
+
+	/* the images: 6 pixels across the field, x from -18 to 18 mm */
+	struct pz_sensor s;
+	pz_sensor_init(&s, 6, 1, 36.0, 2.0, 0.0);
+	struct pz_diag_list dl;
+	pz_diag_list_init(&dl);
+	struct pz_mount *m;
+	cr_assert_eq(pz_mount_read_buffer(zuiko_housing, sizeof zuiko_housing - 1, "housing", &m,
+	                                  &dl), PZ_OK);
+	pz_diag_list_release(&dl);
+	struct pz_world wl, wd;
+	wall_world(&wl, &cl, &s, NULL);
+	wall_world(&wd, &cd, &s, m);
+	struct pz_render_opts o;
+	pz_render_opts_default(&o);
+	o.threads = 2;
+	o.lt_photons = 0;
+	o.flux_photons = 0;
+	struct pz_render_result rl, rd;
+	o.spp = 16384;
+	cr_assert_eq(pz_render(&wl, &o, &rl, NULL), PZ_OK);
+	o.spp = 32768;
+	o.seed = 2;
+	o.sampling = PZ_SAMPLE_REAR_SURFACE;
+	cr_assert_eq(pz_render(&wd, &o, &rd, NULL), PZ_OK);
+	for (int i = 0; i < 6; i++) {
+		double a = rl.xyz[0][3 * i + 1], ea = rl.err[0][i];
+		double c = rd.xyz[0][3 * i + 1], ec = rd.err[0][i];
+		double se = sqrt(ea * ea + ec * ec);
+		cr_log_info("pixel %d: ray path %.6g +- %.2g, plain MC %.6g +- %.2g (%.4f)", i, a, ea,
+		            c, ec, c / a);
+		cr_assert(a > 0.0 && se < 0.02 * a, "pixel %d: %g +- %g", i, a, se);
+		cr_assert(fabs(c - a) <= 4.0 * se, "pixel %d: plain MC %.6g, ray path %.6g (se %.2g)",
+		          i, c, a, se);
+	}
+	/* the corner pixels are vignetted: the test sees the field */
+	cr_assert(rl.xyz[0][1] < 0.9 * rl.xyz[0][3 * 2 + 1], "no fall-off across the field");
+	pz_render_result_release(&rl);
+	pz_render_result_release(&rd);
+	pz_world_release(&wl);
+	pz_world_release(&wd);
+	pz_mount_free(m);
+	done(L);
+}

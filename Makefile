@@ -257,7 +257,7 @@ bench: $(PETZVAL) $(BUILD)/bench-embree $(BUILD)/bench-render $(BUILD)/bench-lig
 	PETZVAL=$(PETZVAL) sh tests/bench/bench_stray.sh
 	$(BUILD)/bench-render examples/scenes/room-4m.json
 	$(BUILD)/bench-lightguide examples/scenes/lightguide.json 20
-	$(BUILD)/bench-render tests/bench/emitting-wall.json 160
+	$(BUILD)/bench-render tests/bench/emitting-wall.json 96 64
 
 # Speed against error of the render's ray path against plain Monte Carlo
 # toward the whole rear surface (tests/bench/bench_render.c).

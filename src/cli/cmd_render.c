@@ -44,8 +44,10 @@ static void help(FILE *f)
 	        "                    pixel and megapixel (default 4): more for ghosts\n"
 	        "  --crop I,J,NX,NY  render only NX x NY of the sensor's pixels from column I,\n"
 	        "                    row J (0-based, top left)\n"
-	        "  --sampling S      lens model: 'pupil' (exit-pupil bound, default) or 'rear'\n"
-	        "                    (the whole rear surface: the plain Monte Carlo baseline)\n"
+	        "  --sampling S      camera rays: 'pupil' (lens model: the exit-pupil bound,\n"
+	        "                    default), 'rear' (the device's rear opening, the device's\n"
+	        "                    default) or 'rear-surface' (the rear surface's mechanical\n"
+	        "                    disc: plain Monte Carlo baselines)\n"
 	        "  --json            print the report as JSON\n"
 	        "  --glass-dir DIR   search DIR for .agf catalogues (repeatable)\n"
 	        "  -q, --quiet       do not print warnings\n");
@@ -296,8 +298,11 @@ int cmd_render(int argc, char **argv)
 				sampling = PZ_SAMPLE_PUPIL;
 			else if (strcmp(v, "rear") == 0)
 				sampling = PZ_SAMPLE_REAR;
+			else if (strcmp(v, "rear-surface") == 0)
+				sampling = PZ_SAMPLE_REAR_SURFACE;
 			else {
-				cli_error(CMD, "option '--sampling' takes 'pupil' or 'rear', not '%s'", v);
+				cli_error(CMD, "option '--sampling' takes 'pupil', 'rear' or 'rear-surface', "
+				          "not '%s'", v);
 				return EXIT_USAGE;
 			}
 		} else if (strcmp(a, "--spp") == 0 || strcmp(a, "--seed") == 0 ||

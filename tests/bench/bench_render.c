@@ -18,7 +18,12 @@
 **             ray path (a miss is killed at the first surface it leaves the
 **             path: almost free), which isolates the sampling from the tracing;
 **   housing   plain-mc toward the device's whole rear opening (its housing
-**             radius, what the `device` model samples).
+**             radius, what the `device` model samples);
+**   scatter-mc plain-mc with the paper's materials on the mechanics: lens edges
+**             and rims 50% / 50% Lambert, stop, barrel and cells 1% Lambert
+**             (docs/paper.md, model 3), so a ray that misses scatters and is
+**             traced on, as in the paper's baseline; its direct layer has the
+**             same expectation (the scattered light goes to the scatter layer).
 ** Scenes: the room (examples/scenes/room-4m.json), where the scene's own lamp
 ** and indirect noise is large, and tests/bench/emitting-wall.json, a uniform
 ** emitting wall filling the field (direct emission only), where the lens's
@@ -52,8 +57,9 @@
 #include "nonseq/world.h"
 #include "seq/surface.h"
 
-enum { M_PATH, M_REARPATH, M_PLAIN, M_HOUSING, N_MODES };
-static const char *const mode_name[N_MODES] = { "ray-path", "rear-path", "plain-mc", "housing" };
+enum { M_PATH, M_REARPATH, M_PLAIN, M_HOUSING, M_SCATTER, N_MODES };
+static const char *const mode_name[N_MODES] = { "ray-path", "rear-path", "plain-mc", "housing",
+                                                "scatter-mc" };
 #define MAX_LEV 16
 #define MAX_RUNS 9
 
@@ -143,31 +149,34 @@ static bool glass_after(const struct pz_lens *lens, int i)
 }
 
 /*
-** A light-tight absorbing housing for the lens of camera c (a lens of
+** A light-tight housing for the lens of camera c (a lens of
 ** refracting elements, coaxial): every edge, rim and the stop plate absorb;
 ** a barrel at the device's housing radius from surface 1 to the rear
 ** element; and per element a cell (a tube from its edge out to the barrel
 ** between its two rim planes) so that a ray outside an element's edge meets
 ** an absorber, as a real lens's spacers make it: without them the default
 ** device is open around its elements and light reaches the sensor past them.
-** Written as a mount file (man/petzval-zmx.5) to path. 0 or -1.
+** Written as a mount file (man/petzval-zmx.5) to path; with absorbing false
+** the parts take the paper's materials instead ("lens-edge" for edges and
+** rims, "mount" for the rest). 0 or -1.
 */
-static int write_plain_mount(const struct pz_camera *c, const char *path)
+static int write_plain_mount(const struct pz_camera *c, const char *path, bool absorbing)
 {
+	const char *edge = absorbing ? "absorber" : "lens-edge", *mech = absorbing ? "absorber" : "mount";
 	const struct pz_lens *L = c->spec;
 	double u = c->unit_mm, H = c->housing_r / u;
 	int last = L->n_surf - 2;
 	FILE *f = fopen(path, "w");
 	if (!f)
 		return -1;
-	fprintf(f, "{\n  \"version\": 1,\n  \"edge_material\": \"absorber\",\n"
-	           "  \"stop_material\": \"absorber\",\n  \"parts\": [\n");
+	fprintf(f, "{\n  \"version\": 1,\n  \"edge_material\": \"%s\",\n"
+	           "  \"stop_material\": \"%s\",\n  \"parts\": [\n", edge, mech);
 	double zr = c->sys.org[last][2] - c->sys.org[1][2], z, zx, zy;
 	if (pz_surf_sag(&c->sys.geom[last], c->rear_r / u, 0.0, &z, &zx, &zy))
 		zr += fmax(z, 0.0);
 	fprintf(f, "    { \"type\": \"tube\", \"name\": \"barrel\", \"kind\": \"housing\", "
-	           "\"material\": \"absorber\", \"surface\": 1, \"r_in\": %.9g, \"r_out\": %.9g, "
-	           "\"z0\": %.9g, \"z1\": %.9g }", H, 1.05 * H, -0.5, zr + 0.5);
+	           "\"material\": \"%s\", \"surface\": 1, \"r_in\": %.9g, \"r_out\": %.9g, "
+	           "\"z0\": %.9g, \"z1\": %.9g }", mech, H, 1.05 * H, -0.5, zr + 0.5);
 	for (int a = 1; a <= last; a++) {
 		if (glass_after(L, a - 1) || !glass_after(L, a))
 			continue;
@@ -184,9 +193,9 @@ static int write_plain_mount(const struct pz_camera *c, const char *path)
 			zb += z;
 		if (rm < H)
 			fprintf(f, ",\n    { \"type\": \"tube\", \"name\": \"cell %d-%d\", "
-			           "\"material\": \"absorber\", \"surface\": %d, \"r_in\": %.9g, "
+			           "\"material\": \"%s\", \"surface\": %d, \"r_in\": %.9g, "
 			           "\"r_out\": %.9g, \"z0\": %.9g, \"z1\": %.9g }",
-			        a, b, a, rm, H, fmin(za, zb), fmax(za, zb));
+			        a, b, mech, a, rm, H, fmin(za, zb), fmax(za, zb));
 		a = b;
 	}
 	fprintf(f, "\n  ]\n}\n");
@@ -346,7 +355,7 @@ int main(int argc, char **argv)
 		fprintf(stderr, "bench-render: cannot read the scene's lens\n");
 		return 1;
 	}
-	struct pz_world wl, wd;
+	struct pz_world wl, wd, ws;
 	if (pz_world_from_scene(&wl, s, L, PZ_MODEL_LENS, &dl)) {
 		print_diags(&dl);
 		return 1;
@@ -354,15 +363,27 @@ int main(int argc, char **argv)
 	const char *mount = "build/bench-render-plain.mount.json";
 	pz_free(s->camera.mount_path);
 	s->camera.mount_path = pz_strdup(mount);
-	if (write_plain_mount(&wl.cam, mount) || pz_world_from_scene(&wd, s, L, PZ_MODEL_DEVICE, &dl)) {
+	if (write_plain_mount(&wl.cam, mount, true) ||
+	    pz_world_from_scene(&wd, s, L, PZ_MODEL_DEVICE, &dl)) {
 		print_diags(&dl);
 		fprintf(stderr, "bench-render: cannot build the plain device (%s)\n", mount);
 		return 1;
 	}
 	plain_device(&wd);
-	const struct pz_world *mw[N_MODES] = { &wl, &wl, &wd, &wd };
+	const char *smount = "build/bench-render-scatter.mount.json";
+	pz_free(s->camera.mount_path);
+	s->camera.mount_path = pz_strdup(smount);
+	if (write_plain_mount(&wl.cam, smount, false) ||
+	    pz_world_from_scene(&ws, s, L, PZ_MODEL_DEVICE, &dl)) {
+		print_diags(&dl);
+		fprintf(stderr, "bench-render: cannot build the scattering device (%s)\n", smount);
+		return 1;
+	}
+	plain_device(&ws);
+	const struct pz_world *mw[N_MODES] = { &wl, &wl, &wd, &wd, &ws };
 	const enum pz_lens_sampling ms[N_MODES] = { PZ_SAMPLE_PUPIL, PZ_SAMPLE_REAR_SURFACE,
-	                                            PZ_SAMPLE_REAR_SURFACE, PZ_SAMPLE_REAR };
+	                                            PZ_SAMPLE_REAR_SURFACE, PZ_SAMPLE_REAR,
+	                                            PZ_SAMPLE_REAR_SURFACE };
 	size_t np = (size_t)wl.sensor.nx * (size_t)wl.sensor.ny;
 	double l0;
 	loadavg(&l0);
@@ -439,7 +460,7 @@ int main(int argc, char **argv)
 	printf("%9s %10s", "plain_spp", "rel_rmse");
 	for (int m = 0; m < N_MODES; m++)
 		printf(" %10s", mode_name[m]);
-	printf(" %11s %13s %11s\n", "plain/path", "rearpath/path", "wall: p/p");
+	printf(" %11s %13s %12s %11s\n", "plain/path", "rearpath/path", "scatter/path", "wall: p/p");
 	for (int k = 0; k < nlev; k++) {
 		double target = E[M_PLAIN][k], t[N_MODES], tw[2];
 		bool lo[N_MODES], lw;
@@ -450,9 +471,9 @@ int main(int argc, char **argv)
 		}
 		tw[0] = time_at(W[M_PATH], E[M_PATH], nlev, target, &lw);
 		tw[1] = time_at(W[M_PLAIN], E[M_PLAIN], nlev, target, &lw);
-		printf(" %10.1f%s %12.1f%s %10.1f%s\n", t[M_PLAIN] / t[M_PATH], lo[M_PATH] ? ">" : " ",
-		       t[M_REARPATH] / t[M_PATH], lo[M_PATH] ? ">" : " ", tw[1] / tw[0],
-		       lo[M_PATH] ? ">" : " ");
+		const char *gt = lo[M_PATH] ? ">" : " ";
+		printf(" %10.1f%s %12.1f%s %11.1f%s %10.1f%s\n", t[M_PLAIN] / t[M_PATH], gt,
+		       t[M_REARPATH] / t[M_PATH], gt, t[M_SCATTER] / t[M_PATH], gt, tw[1] / tw[0], gt);
 	}
 	printf("(\"<\": that mode's 1 spp is already below the target, its 1 spp time is given, "
 	       "the ratio is a lower bound \">\")\n");
@@ -515,6 +536,7 @@ int main(int argc, char **argv)
 	pz_free(ref);
 	pz_world_release(&wl);
 	pz_world_release(&wd);
+	pz_world_release(&ws);
 	pz_lens_free(L);
 	pz_glass_library_free(g);
 	pz_scene_free(s);

@@ -423,7 +423,7 @@ int main(int argc, char **argv)
 		spp_of[nlev++] = spp;
 	static double tt[N_MODES][MAX_LEV][MAX_RUNS], ww[N_MODES][MAX_LEV][MAX_RUNS],
 		ee[N_MODES][MAX_LEV][MAX_RUNS], sg[N_MODES][MAX_LEV][MAX_RUNS],
-		mr[N_MODES][MAX_LEV][MAX_RUNS];
+		mr[N_MODES][MAX_LEV][MAX_RUNS], sd[N_MODES][MAX_LEV][MAX_RUNS];
 	for (int k = 0; k < nlev; k++)
 		for (int q = 0; q < runs; q++)
 			for (int m = 0; m < N_MODES; m++) {
@@ -434,26 +434,30 @@ int main(int argc, char **argv)
 				ww[m][k][q] = r.time_s;
 				ee[m][k][q] = rel_rmse(&r, ref, np);
 				sg[m][k][q] = (double)r.stats.segments / ((double)np * spp_of[k]);
-				double a = 0.0, b = 0.0;
+				double a = 0.0, b = 0.0, v = 0.0;
 				for (size_t p = 0; p < np; p++) {
 					a += r.xyz[0][3 * p + 1];
 					b += ref[p];
+					v += r.err[0][p] * r.err[0][p];
 				}
 				mr[m][k][q] = a / b;
+				/* one sample's relative standard deviation, from the render's own
+				 * error estimate (pixels pooled; blind to the stratification) */
+				sd[m][k][q] = sqrt(v / (double)np * spp_of[k]) / (b / (double)np);
 				pz_render_result_release(&r);
 			}
 	double T[N_MODES][MAX_LEV], W[N_MODES][MAX_LEV], E[N_MODES][MAX_LEV], MEAN[N_MODES];
-	printf("\n%-10s %6s %10s %10s %10s %12s %12s %10s\n", "mode", "spp", "cpu_s", "wall_s",
-	       "rel_rmse", "cpu_us/smp", "seg/sample", "mean/ref");
+	printf("\n%-10s %6s %10s %10s %10s %12s %12s %10s %9s\n", "mode", "spp", "cpu_s", "wall_s",
+	       "rel_rmse", "cpu_us/smp", "seg/sample", "mean/ref", "smp_rsd");
 	for (int m = 0; m < N_MODES; m++)
 		for (int k = 0; k < nlev; k++) {
 			T[m][k] = median(tt[m][k], runs);
 			W[m][k] = median(ww[m][k], runs);
 			E[m][k] = median(ee[m][k], runs);
 			MEAN[m] = median(mr[m][k], runs);
-			printf("%-10s %6d %10.3f %10.3f %10.5f %12.3f %12.2f %10.5f\n", mode_name[m],
+			printf("%-10s %6d %10.3f %10.3f %10.5f %12.3f %12.2f %10.5f %9.3f\n", mode_name[m],
 			       spp_of[k], T[m][k], W[m][k], E[m][k], T[m][k] / ((double)np * spp_of[k]) * 1e6,
-			       median(sg[m][k], runs), MEAN[m]);
+			       median(sg[m][k], runs), MEAN[m], spp_of[k] > 1 ? median(sd[m][k], runs) : (double)NAN);
 		}
 	/* the time of each mode to reach plain-mc's errors */
 	printf("\nCPU time (both threads) to reach plain-mc's median RMSE at each of its spp:\n");

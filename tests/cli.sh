@@ -370,6 +370,8 @@ expect 2 "petzval render: option '--preview-stops' must be within -30 to 30, not
 	"$PETZVAL" render "$W" -o "$T/x.exr" --preview-stops 40
 expect 2 "petzval render: option '--model' takes 'auto', 'ideal', 'lens' or 'device', not 'pinhole'" \
 	"$PETZVAL" render "$W" -o "$T/x.exr" --model pinhole
+expect 2 "petzval render: option '--sampling' takes 'pupil', 'rear' or 'rear-surface', not 'housing'" \
+	"$PETZVAL" render "$W" -o "$T/x.exr" --sampling housing
 expect 2 "petzval render: no output given (-o OUT.exr)" "$PETZVAL" render "$W"
 expect 2 "petzval render: option '--time' must be a positive number of seconds, not '-1'" \
 	"$PETZVAL" render "$W" -o "$T/x.exr" --time -1

@@ -35,7 +35,10 @@
 ** time of each mode to reach a given RMSE is interpolated on it in log-log;
 ** the targets are plain-mc's median errors. The reference is the ray-path
 ** mode at REF_SPP with its own seed, cached in build/ (its own error is
-** printed: the measured RMSE includes it).
+** printed: the measured RMSE includes it; delete build/bench-render-ref-*
+** after a change of the renderer). Times are CPU seconds of both threads
+** (the wall clock of a shared machine is also printed); the RMSE of a seed
+** does not depend on the load, so the runs differ in their times only.
 **
 ** Usage: build/bench-render [SCENE] [NX] [MAX_SPP] [RUNS] [REF_SPP]
 */

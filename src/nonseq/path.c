@@ -264,6 +264,13 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
                    const double *waves, int nw, struct pz_path_rng *rng, double *out,
                    struct pz_path_stats *st)
 {
+	pz_path_trace_light_u(w, o, d, weight, waves, nw, rng, NAN, out, st);
+}
+
+void pz_path_trace_light_u(const struct pz_world *w, const double o[3], const double d[3],
+                           double weight, const double *waves, int nw, struct pz_path_rng *rng,
+                           double light_u, double *out, struct pz_path_stats *st)
+{
 	double wave_um = waves[0];
 	struct branch stack[MAX_BRANCH];
 	int top = 0;
@@ -380,7 +387,14 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
 			/* Next-event estimation (the non-delta part of the material) */
 			if (!material_is_delta(m) && w->n_light > 0) {
 				double ps;
-				int l = pz_world_pick_light(w, pz_path_rand(rng), &ps);
+				double ul;
+				if (first_scene && light_u >= 0.0 && light_u < 1.0) {
+					ul = light_u;           /* stratified over the pixel's samples */
+					light_u = NAN;          /* once per camera path */
+				} else {
+					ul = pz_path_rand(rng);
+				}
+				int l = pz_world_pick_light(w, ul, &ps);
 				double u[2] = { pz_path_rand(rng), pz_path_rand(rng) };
 				struct pz_light_li s;
 				if (l >= 0 && pz_light_sample_li(&w->light[l], h.p, wave_um, u, &s) == 0 &&

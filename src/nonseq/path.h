@@ -64,6 +64,13 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
                    const double *waves, int nw, struct pz_path_rng *rng, double *out,
                    struct pz_path_stats *st);
 
+/* The same, with light_u in [0, 1) as the light choice of the next-event
+ * estimate at the path's first scene vertex (once; the camera sample's
+ * stratified number, render.c) instead of a random number; NAN: none. */
+void pz_path_trace_light_u(const struct pz_world *w, const double o[3], const double d[3],
+                           double weight, const double *waves, int nw, struct pz_path_rng *rng,
+                           double light_u, double *out, struct pz_path_stats *st);
+
 /* Nothing between p and the point at distance dist along unit d (the end
  * point's own surface, at dist, does not block). */
 bool pz_path_visible(const struct pz_world *w, const double p[3], const double d[3], double dist,

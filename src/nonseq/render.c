@@ -92,6 +92,48 @@ static double halton(const struct ctx *c, unsigned base, int dim, uint64_t pix, 
 	return r >= 1.0 ? r - 1.0 : r;
 }
 
+/* A hash of x whose every bit depends on itself and the lower bits only
+ * (additions and multiplications by even numbers), after Laine and Karras
+ * with the constants of Burley, "Practical hash-based Owen scrambling",
+ * JCGT 9(4), 2020. */
+static uint32_t lk_hash(uint32_t x, uint32_t seed)
+{
+	x += seed;
+	x ^= x * 0x6c50b47cu;
+	x ^= x * 0xb82f1e52u;
+	x ^= x * 0xc7afe638u;
+	x ^= x * 0x8d22f6e6u;
+	return x;
+}
+
+static uint32_t reverse_bits(uint32_t x)
+{
+	x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
+	x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
+	x = ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
+	x = ((x >> 8) & 0x00ff00ffu) | ((x & 0x00ff00ffu) << 8);
+	return (x >> 16) | (x << 16);
+}
+
+/*
+** The light choice of a sample's first scene vertex: an Owen-scrambled
+** base-2 radical inverse of the pixel's sample index, itself shuffled by a
+** nested uniform scramble (Burley 2020), with seeds per pixel. The shuffle
+** maps the first 2^k indices onto themselves and the scramble keeps their
+** values one in each of 2^k intervals, so a pixel's lamps are chosen in
+** their flux shares after 1, 2, 4, ... samples; the shuffle decorrelates the
+** choice from the pixel-position dimension, which is base 2 too.
+*/
+static double light_choice(const struct ctx *c, uint64_t pix, uint64_t s)
+{
+	double h = pz_rng_uniform(c->o->seed, 0x7e7e000000000000ull | pix, 0);
+	uint32_t s1 = (uint32_t)(h * 4294967296.0);
+	uint32_t s2 = (uint32_t)(pz_rng_uniform(c->o->seed, 0x7e7e000000000000ull | pix, 1) *
+	                         4294967296.0);
+	uint32_t i = reverse_bits(lk_hash(reverse_bits((uint32_t)s), s1));
+	return (double)reverse_bits(lk_hash(i, s2)) * (1.0 / 4294967296.0);
+}
+
 /* Colour weights of wavelength wave: X, Y, Z per unit spectral irradiance. */
 static void colour_weights(bool photometric, double wave, double inv_pdf, double cw[3])
 {
@@ -185,6 +227,7 @@ static void run_tile(struct ctx *c, int tile)
 				double e[NL * PZ_PATH_MAXW] = { 0 };
 				const double *wk = wave + k * (size_t)nw, *pk = ipdf + k * (size_t)nw;
 				struct pz_path_rng rng = { c->o->seed, (pix << 32) | (s & 0xffffffffu), 0 };
+				double lu = light_choice(c, pix, s);
 				for (int q = 0; q < nr; q++) {
 					const struct pz_cam_ray *rq = &r[k * (size_t)nr + (size_t)q];
 					if (!(rq->weight > 0.0))
@@ -192,10 +235,10 @@ static void run_tile(struct ctx *c, int tile)
 					double o[3], d[3], eq[NL * PZ_PATH_MAXW] = { 0 };
 					pz_world_to_world(w, rq->o, rq->d, o, d);
 					if (!disp) {
-						pz_path_trace(w, o, d, rq->weight, wk, nw, &rng, e, st);
+						pz_path_trace_light_u(w, o, d, rq->weight, wk, nw, &rng, lu, e, st);
 						continue;
 					}
-					pz_path_trace(w, o, d, rq->weight, wk + q, 1, &rng, eq, st);
+					pz_path_trace_light_u(w, o, d, rq->weight, wk + q, 1, &rng, lu, eq, st);
 					for (int l = 0; l < NL; l++)
 						e[l * nw + q] = eq[l];
 				}

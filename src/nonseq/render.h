@@ -11,6 +11,12 @@
 ** give the same image bit for bit whatever the thread count, and chunks can
 ** be spread over machines.
 **
+** Stratification. A pixel's samples take the pixel position, pupil point and
+** wavelength from a Halton sequence (bases 2, 3, 5, 7, 11) rotated per pixel,
+** and the light choice of the first scene vertex's next-event estimate from
+** an Owen-scrambled base-2 sequence (path.h, pz_path_trace_light_u); the rest
+** of a path is random.
+**
 ** Passes. The render runs passes of 1, 1, 2, 4, 8, ... samples per pixel (up
 ** to a million paths or 8 per pixel a pass)
 ** until spp is reached, the time budget would be exceeded by the next pass

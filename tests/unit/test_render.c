@@ -442,3 +442,96 @@ Test(render, sensor_crop_window)
 	cr_assert_float_eq(d.width, 36.0, 0.0);
 	cr_assert_float_eq(d.off_x, 0.0, 0.0);
 }
+
+/*
+** The light choice of the first scene vertex is stratified over a pixel's
+** samples (render.c light_choice): a Lambertian wall lit by two point lamps
+** of equal flux, one 8.5 times the other's illuminance, seen through the
+** ideal lens at f/16 with direct light only. A random choice would leave
+** each pixel a relative error of about |E1 - E2| / (E1 + E2) / sqrt(spp),
+** 0.28 at 8 spp; stratified, the 8 samples take each lamp 4 times and every
+** pixel is the closed form E = rho (E1 + E2) cos^4 / (4 N_w^2) (averaged over
+** the pixel) to within the pixel footprint's sampling. The lamps' spectrum is the wavelength
+** sampling density over ybar, so no sample carries spectral noise.
+*/
+static double sw_w[471], sw_v[471];
+
+/* Illuminance (lux) of a point lamp of I cd at p (mm) on the wall z = zw
+ * (normal +z) at (x, y). */
+static double lamp_lux(const double p[3], double I, double x, double y, double zw)
+{
+	double d[3] = { p[0] - x, p[1] - y, p[2] - zw };
+	double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+	return I * (d[2] / sqrt(r2)) / (r2 * 1e-6);
+}
+
+Test(render, stratified_light_choice)
+{
+	struct pz_world w;
+	cr_assert_eq(pz_world_init(&w, NULL), 0);
+	double rho = 0.5, zw = -1000.0, I = 1000.0, N = 16.0;
+	struct pz_material m;
+	pz_material_init_lambert(&m, "white", rho, 0.0);
+	int mat = pz_world_add_material(&w, &m);
+	const double v[12] = { -5000, -5000, zw, 5000, -5000, zw, 5000, 5000, zw, -5000, 5000, zw };
+	const unsigned t[6] = { 0, 1, 2, 0, 2, 3 };
+	cr_assert_geq(pz_world_add_mesh(&w, "wall", v, 4, t, 2, mat, -1), 0);
+	for (int i = 0; i < 471; i++) {
+		sw_w[i] = 0.360 + 0.001 * i;
+		double y = pz_cie_y(sw_w[i]);
+		sw_v[i] = y > 1e-3 ? pz_spectrum_wave_pdf(sw_w[i]) / y : 0.0;
+	}
+	const double pa[3] = { 0, 400, -800 }, pb[3] = { 0, -1200, -200 };
+	const double *pos[2] = { pa, pb };
+	for (int k = 0; k < 2; k++) {
+		struct pz_light l;
+		pz_light_init(&l, PZ_LIGHT_POINT, k ? "far" : "near");
+		memcpy(l.pos, pos[k], sizeof l.pos);
+		l.unit = PZ_LIGHT_CANDELA;
+		l.value = I;
+		pz_spectrum_init_table(&l.spectrum, sw_w, sw_v, 471);
+		cr_assert_geq(pz_world_add_light(&w, &l, NULL), 0);
+	}
+	ideal_camera(&w, 50.0, N, 1.0, zw, 4, 4, 2.0, 2.0);
+	w.max_depth = 1;
+	double e1 = lamp_lux(pa, I, 0, 0, zw), e2 = lamp_lux(pb, I, 0, 0, zw);
+	cr_assert(e1 > 8.0 * e2 && e1 < 9.0 * e2, "lamps %g and %g lx", e1, e2);
+	struct pz_render_opts o;
+	pz_render_opts_default(&o);
+	o.spp = 8;
+	o.threads = 2;
+	o.lt_photons = 0;
+	struct pz_render_result r;
+	cr_assert_eq(pz_render(&w, &o, &r, NULL), PZ_OK);
+	/* the closed form: the sensor point (x, y) sees the wall at -(x, y) D / a' */
+	double d = w.cam.sensor_z - w.cam.ideal.z_xp, rx = w.cam.ideal.r_xp;
+	double mag = -zw / w.cam.sensor_z;
+	double worst = 0.0, ss = 0.0;
+	for (int j = 0; j < 4; j++)
+		for (int i = 0; i < 4; i++) {
+			double ref = 0.0;
+			int n = 40;
+			for (int b = 0; b < n; b++)
+				for (int a = 0; a < n; a++) {
+					double x, y;
+					pz_sensor_point(&w.sensor, i, j, (a + 0.5) / n, (b + 0.5) / n, &x, &y);
+					double X = -x * mag, Y = -y * mag;
+					double c2 = d * d / (d * d + x * x + y * y), nw = d / (2.0 * rx);
+					double L = rho / M_PI * (lamp_lux(pa, I, X, Y, zw) + lamp_lux(pb, I, X, Y, zw));
+					ref += M_PI * L * c2 * c2 / (4.0 * nw * nw) / (n * n);
+				}
+			double e = r.xyz[0][3 * (size_t)(j * 4 + i) + 1];
+			worst = fmax(worst, fabs(e / ref - 1.0));
+			ss += (e / ref - 1.0) * (e / ref - 1.0) / 16.0;
+		}
+	double rms = sqrt(ss);
+	cr_log_info("stratified light choice: pixels off by %.4f RMS, %.4f at worst (a random "
+	            "choice: about %.2f RMS)", rms, worst, (e1 - e2) / (e1 + e2) / sqrt(8.0));
+	/* what is left: the pixel footprint (the near lamp's illuminance changes
+	 * by 6% across it) sampled by the 4 samples that chose each lamp, and the
+	 * f/16 small-aperture term 1 / (4 N^2) = 0.1% */
+	cr_assert(rms < 0.025 && worst < 0.05, "pixels off the closed form by %.4f RMS, %.4f at worst",
+	          rms, worst);
+	pz_render_result_release(&r);
+	pz_world_release(&w);
+}

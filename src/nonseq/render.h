@@ -11,6 +11,12 @@
 ** give the same image bit for bit whatever the thread count, and chunks can
 ** be spread over machines.
 **
+** Stratification. A pixel's samples take the pixel position, pupil point and
+** wavelength from a Halton sequence (bases 2, 3, 5, 7, 11) rotated per pixel,
+** and the light choice of the first scene vertex's next-event estimate from
+** an Owen-scrambled base-2 sequence (path.h, pz_path_trace_camera); the rest
+** of a path is random.
+**
 ** Passes. The render runs passes of 1, 1, 2, 4, 8, ... samples per pixel (up
 ** to a million paths or 8 per pixel a pass)
 ** until spp is reached, the time budget would be exceeded by the next pass
@@ -58,8 +64,9 @@ struct pz_render_opts {
 	                           * ceil(lt_chunks_per_spp spp_pass nx ny / 1e6),
 	                           * at least PZ_RENDER_MIN_CHUNKS */
 	int flux_photons;         /* flux photons per light chunk (default 256) */
-	enum pz_lens_sampling sampling; /* LENS: PUPIL (ray path) or REAR (baseline);
-	                                 * DEVICE always samples its whole rear opening */
+	enum pz_lens_sampling sampling; /* LENS: PUPIL (ray path), REAR or REAR_SURFACE
+	                                 * (baselines); DEVICE: its whole rear opening,
+	                                 * or REAR_SURFACE */
 	bool all_effects;         /* DEVICE: trace every effect, even those no surface of the
 	                           * world has (w->fx, world.h: the skips never change the
 	                           * image; this is the check and the baseline of their cost) */

@@ -311,11 +311,13 @@ Test(camera, lens_point_spot)
 static const char zuiko_housing[] =
 	"{ \"version\": 1, \"edge_material\": \"absorber\", \"stop_material\": \"absorber\",\n"
 	"  \"parts\": [\n"
-	/* the barrel at the default housing radius, 1.2 x 18.31, and one cell per
-	 * element from its edge to the barrel between its rim planes (the rims'
-	 * sags at the semi-diameters, surface frames of the element's first surface) */
+	/* the barrel at the default housing radius, 1.2 x 18.31, from the front to
+	 * past the sensor (z 92.84: light-tight, or the sensor's own next-event
+	 * estimate finds the wall around the lens), and one cell per element from
+	 * its edge to the barrel between its rim planes (the rims' sags at the
+	 * semi-diameters, surface frames of the element's first surface) */
 	"  { \"type\": \"tube\", \"material\": \"absorber\", \"surface\": 1, \"r_in\": 21.972,"
-	"    \"r_out\": 23.07, \"z0\": -0.5, \"z1\": 50.88 },\n"
+	"    \"r_out\": 23.07, \"z0\": -0.5, \"z1\": 94.0 },\n"
 	"  { \"type\": \"tube\", \"material\": \"absorber\", \"surface\": 1, \"r_in\": 18.31,"
 	"    \"r_out\": 21.972, \"z0\": 4.42308363, \"z1\": 5.44269465 },\n"
 	"  { \"type\": \"tube\", \"material\": \"absorber\", \"surface\": 3, \"r_in\": 17.26,"

@@ -154,8 +154,9 @@ static bool glass_after(const struct pz_lens *lens, int i)
 /*
 ** A light-tight housing for the lens of camera c (a lens of
 ** refracting elements, coaxial): every edge, rim and the stop plate absorb;
-** a barrel at the device's housing radius from surface 1 to the rear
-** element; and per element a cell (a tube from its edge out to the barrel
+** a barrel at the device's housing radius from surface 1 to past the
+** sensor (the body: else the sensor's own next-event estimate sees the
+** scene around the lens); and per element a cell (a tube from its edge out to the barrel
 ** between its two rim planes) so that a ray outside an element's edge meets
 ** an absorber, as a real lens's spacers make it: without them the default
 ** device is open around its elements and light reaches the sensor past them.
@@ -179,7 +180,8 @@ static int write_plain_mount(const struct pz_camera *c, const char *path, bool a
 		zr += fmax(z, 0.0);
 	fprintf(f, "    { \"type\": \"tube\", \"name\": \"barrel\", \"kind\": \"housing\", "
 	           "\"material\": \"%s\", \"surface\": 1, \"r_in\": %.9g, \"r_out\": %.9g, "
-	           "\"z0\": %.9g, \"z1\": %.9g }", mech, H, 1.05 * H, -0.5, zr + 0.5);
+	           "\"z0\": %.9g, \"z1\": %.9g }", mech, H, 1.05 * H, -0.5,
+	        fmax(zr + 0.5, c->sensor_z / u + 1.0));
 	for (int a = 1; a <= last; a++) {
 		if (glass_after(L, a - 1) || !glass_after(L, a))
 			continue;
@@ -353,9 +355,10 @@ int main(int argc, char **argv)
 	struct pz_glass_library *g = pz_glass_library_new();
 	if (!s->camera.zmx_path || pz_zmx_read_file(s->camera.zmx_path, NULL, &L, &dl) ||
 	    pz_glass_library_add_dir(g, "prescriptions/catalogs", &dl) ||
-	    pz_lens_resolve_media(L, g, &dl)) {
+	    pz_lens_resolve_media(L, g, &dl) ||
+	    pz_scene_resolve_glass(s, g, (const char (*)[40])L->gcat, L->n_gcat, &dl) > 0) {
 		print_diags(&dl);
-		fprintf(stderr, "bench-render: cannot read the scene's lens\n");
+		fprintf(stderr, "bench-render: cannot read the scene's lens or its glasses\n");
 		return 1;
 	}
 	struct pz_world wl, wd, ws;

@@ -77,6 +77,60 @@ static int wave_node(const struct pz_world *w, double wave)
 	return j < 0 ? 0 : j >= c->n_waves ? c->n_waves - 1 : j;
 }
 
+/*
+** Media along light paths (the path tracer's conventions, path.c): a photon
+** starts in the scene's medium, changes medium where it is transmitted
+** (pz_path_medium_after), and carries one wavelength, so its free flights are
+** analogue (pz_pmedium_free_flight with one channel: the weight is the
+** albedo at a collision, 1 across a segment).
+*/
+
+/* Transmittance of a segment of length t (mm, may be +inf) in medium med
+ * (-1: clear) at wave: the unscattered part, for image photons. */
+static double seg_transmittance(const struct pz_world *w, int med, double wave, double t)
+{
+	return med >= 0 ? pz_pmedium_transmittance(&w->media[med], wave, t) : 1.0;
+}
+
+/* The medium after the sampled event ev at the hit h (n2: the index of the
+ * side a transmitted ray enters): transmissions change it, reflections not. */
+static int medium_after_event(const struct pz_world *w, int med, const struct pz_ns_hit *h,
+                              int ev, double n2)
+{
+	return ev == PZ_EV_SPEC_T || ev == PZ_EV_DIFF_T ? pz_path_medium_after(w, h, n2) : med;
+}
+
+/*
+** A flux photon's free flight in medium med (-1: clear: no collision) along
+** the segment o + t d, 0 <= t < tseg (may be +inf). false when it crosses
+** the segment; true when it collides inside: the absorbed part of *beta
+** (1 - albedo) is booked in f, o moves to the collision and d is drawn from
+** the phase function (HG).
+*/
+static bool flux_collide(const struct pz_world *w, int med, double wave, double tseg,
+                         double o[3], double d[3], double *beta, struct pz_path_rng *rng,
+                         struct pz_flux *f)
+{
+	if (med < 0)
+		return false;
+	const struct pz_pmedium *m = &w->media[med];
+	double u0 = pz_path_rand(rng), u1 = pz_path_rand(rng), t, wk;
+	bool scattered;
+	if (pz_pmedium_free_flight(m, 1, &wave, tseg, u0, u1, &t, &scattered, &wk) != 0 || !scattered)
+		return false;
+	double after = *beta * wk;
+	f->absorbed += *beta - after;
+	*beta = after;
+	for (int k = 0; k < 3; k++)
+		o[k] += t * d[k];
+	struct pz_pmedium_coef c;
+	pz_pmedium_coef(m, wave, &c);
+	double wi[3] = { d[0], d[1], d[2] };
+	double u2 = pz_path_rand(rng), u3 = pz_path_rand(rng);
+	pz_hg_sample(c.g, wi, u2, u3, d);
+	return true;
+}
+
 /* A uniform point on the entrance disc, world; its area and the lens axis. */
 static void entrance_point(const struct pz_world *w, const double u[2], double q[3],
                            double *area, double axis[3])
@@ -108,6 +162,7 @@ struct lt_branch {
 	int events, n_refl;       /* events since it began; reflections at lens surfaces */
 	int refl[2];              /* the lens surfaces of the first two of them, or -1 */
 	bool scatter;
+	int med;                  /* the medium it travels in, or -1 */
 };
 
 #define LT_MAX_BRANCH 64
@@ -128,7 +183,7 @@ static int device_photon(const struct pz_world *w, const double o0[3], const dou
 	struct lt_branch stack[LT_MAX_BRANCH];
 	int top = 0;
 	struct lt_branch b0 = { .from = PZ_NS_FROM_NONE, .beta = flux, .beta0 = flux,
-	                        .refl = { -1, -1 } };
+	                        .refl = { -1, -1 }, .med = w->fill_medium };
 	memcpy(b0.o, o0, sizeof b0.o);
 	memcpy(b0.d, d0, sizeof b0.d);
 	stack[top++] = b0;
@@ -141,6 +196,7 @@ static int device_photon(const struct pz_world *w, const double o0[3], const dou
 				break;
 			if (!is_device_object(w, h.object))
 				break;                       /* left for the scene: not F */
+			b.beta *= seg_transmittance(w, b.med, wave, h.t);   /* the unscattered part */
 			if (h.object == w->sensor_object) {
 				bool ghost = b.n_refl > 0;
 				if (!delta && (!ghost || b.scatter))
@@ -198,6 +254,7 @@ static int device_photon(const struct pz_world *w, const double o0[3], const dou
 			if (!delta && b.scatter)
 				break;
 			b.beta *= s.weight;
+			b.med = medium_after_event(w, b.med, &h, s.event, n2);
 			if (++b.events > 4) {
 				double q = fmin(0.95, b.beta / b.beta0);
 				if (!(q > 0.0) || pz_path_rand(rng) >= q)
@@ -233,8 +290,9 @@ int pz_lt_image_photon(const struct pz_world *w, double wave, double inv_wpdf,
 		/* flux through dA at q (mm^2 -> m^2): delta: I / d^2 cos dA; area: L cos dA dw / pdf */
 		double flux = s.li * cq * area * 1e-6 / (s.delta ? 1.0 : s.pdf);
 		/* the unscattered part through the scene's medium (what fog scatters on
-		 * the way is the backward tracer's, by equiangular NEE) */
-		if (w->fill_medium >= 0)
+		 * the way is the backward tracer's, by equiangular NEE); in the
+		 * device, device_photon attenuates each segment from the light on */
+		if (w->fill_medium >= 0 && w->model != PZ_MODEL_DEVICE)
 			flux *= pz_pmedium_transmittance(&w->media[w->fill_medium], wave, s.dist_mm);
 		double d[3] = { -s.wi[0], -s.wi[1], -s.wi[2] };
 		if (w->model == PZ_MODEL_DEVICE) {
@@ -284,6 +342,21 @@ static double portal(const struct pz_world *w, const double o[3], const double d
 	return x * x + y * y <= r * r ? t : HUGE_VAL;
 }
 
+/* Russian roulette of a flux photon of weight *beta (w0 when emitted): false
+ * when it is killed; the killed weight less the weight added to survivors
+ * goes to f->roulette. */
+static bool flux_roulette(double *beta, double w0, struct pz_path_rng *rng, struct pz_flux *f)
+{
+	double q = fmin(0.95, *beta / w0);
+	if (!(q > 0.0) || pz_path_rand(rng) >= q) {
+		f->roulette += *beta;
+		return false;
+	}
+	f->roulette += *beta - *beta / q;
+	*beta /= q;
+	return true;
+}
+
 void pz_lt_flux_photon(const struct pz_world *w, double wave, double unit_w,
                        struct pz_path_rng *rng, struct pz_flux *f, struct pz_path_stats *st)
 {
@@ -303,6 +376,7 @@ void pz_lt_flux_photon(const struct pz_world *w, double wave, double unit_w,
 	memcpy(o, r.org, sizeof o);
 	memcpy(d, r.dir, sizeof d);
 	struct pz_ns_from from = PZ_NS_FROM_NONE;
+	int med = w->fill_medium;
 	/* an area light's photon leaves its own quad */
 	for (int k = 0;; k++) {
 		struct pz_ns_hit h;
@@ -314,8 +388,18 @@ void pz_lt_flux_photon(const struct pz_world *w, double wave, double unit_w,
 			                            pz_dot3(d, h.n) > 0.0 ? PZ_NS_FRONT : PZ_NS_BACK };
 			hit = pz_ns_intersect(w->sc, o, d, 0.0, INFINITY, &from, &h);
 		}
+		double tp = w->model != PZ_MODEL_DEVICE ? portal(w, o, d, hit ? h.t : HUGE_VAL) : HUGE_VAL;
+		if (flux_collide(w, med, wave, isfinite(tp) ? tp : hit ? h.t : HUGE_VAL, o, d, &beta,
+		                 rng, f)) {
+			/* scattered in a medium before the surface (or the camera) */
+			from = (struct pz_ns_from)PZ_NS_FROM_NONE;
+			if (!(beta > 0.0))
+				return;                      /* all absorbed (albedo 0) */
+			if (k >= w->rr_depth && !flux_roulette(&beta, w0, rng, f))
+				return;
+			continue;
+		}
 		if (w->model != PZ_MODEL_DEVICE) {
-			double tp = portal(w, o, d, hit ? h.t : HUGE_VAL);
 			if (isfinite(tp)) {
 				/* into the camera: onto the sensor, or absorbed by the lens */
 				double p[3], dd[3], x, y, t, fi, fj;
@@ -358,15 +442,9 @@ void pz_lt_flux_photon(const struct pz_world *w, double wave, double unit_w,
 		double after = beta * s.weight;
 		f->absorbed += beta - after;
 		beta = after;
-		if (k >= w->rr_depth) {
-			double q = fmin(0.95, beta / w0);
-			if (!(q > 0.0) || pz_path_rand(rng) >= q) {
-				f->roulette += beta;
-				return;
-			}
-			f->roulette += beta - beta / q;
-			beta /= q;
-		}
+		med = medium_after_event(w, med, &h, s.event, n2);
+		if (k >= w->rr_depth && !flux_roulette(&beta, w0, rng, f))
+			return;
 		memcpy(o, h.p, sizeof o);
 		memcpy(d, s.wo, sizeof d);
 		from = (struct pz_ns_from){ h.face, h.prim, pz_dot3(d, h.n) > 0.0 ? PZ_NS_FRONT : PZ_NS_BACK };

@@ -252,6 +252,11 @@ static int medium_after(const struct pz_world *w, const struct pz_ns_hit *h, boo
 	return w->fill_medium;
 }
 
+int pz_path_medium_after(const struct pz_world *w, const struct pz_ns_hit *h, double n2)
+{
+	return medium_after(w, h, is_device_object(w, h->object), n2);
+}
+
 #define MAX_BRANCH 16
 
 static bool material_is_delta(const struct pz_material *m)

@@ -73,4 +73,9 @@ bool pz_path_visible(const struct pz_world *w, const double p[3], const double d
 void pz_path_indices(const struct pz_world *w, const struct pz_ns_hit *h, double wave_um,
                      double *n1, double *n2);
 
+/* The medium (an index of w->media, or -1: clear) a ray is in after it is
+ * transmitted through the hit h into the side of index n2, by the rules of
+ * world.h (the path tracer's and the light tracer's one rule). */
+int pz_path_medium_after(const struct pz_world *w, const struct pz_ns_hit *h, double n2);
+
 #endif

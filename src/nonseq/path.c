@@ -82,6 +82,9 @@ struct branch {
 	double prev_pdf, prev_p[3];
 	int med;                 /* the medium the branch travels in, or -1 */
 	long vol_events;         /* scattering events in media */
+	bool halo_mis;           /* the segment's direction was sampled where the halo
+	                          * strategy also ran (halo_sample): MIS with it */
+	double halo_pa;          /* then the density (sr^-1) of that direction */
 	double probe_p[3], probe_d;   /* the last boundary-distance probe (dense media) */
 };
 
@@ -94,29 +97,24 @@ static bool light_is_delta(const struct pz_light *l)
 }
 
 /*
-** Next-event estimation to a delta light from the medium along the segment
-** o + t d, 0 <= t < tseg: the scattering point drawn by equiangular sampling
-** toward the light (Kulla and Fajardo 2012) or by phase-line sampling, one
-** sample MIS (volume_path.h: pz_vol_point_line), weighted by the transmittance to
-** it and along the shadow ray. Delta lights are reached from media only here;
-** area lights only at the free-flight vertices (medium_nee_area), so each
-** light has one strategy and no MIS is needed between them.
+** The in-scatter from the delta light l (picked with probability ps) along the
+** segment o + t d, 0 <= t < tseg, in a medium of coefficients mc: the
+** scattering point drawn by equiangular sampling toward the light (Kulla and
+** Fajardo 2012) or by phase-line sampling, one-sample MIS
+** (volume_path.h: pz_vol_point_line), weighted by the transmittance to it and
+** along the shadow ray; gain times the estimate is added to layer lay.
 */
-static void medium_nee_delta(const struct pz_world *w, const struct branch *b, double tseg,
-                             const struct pz_pmedium_coef *mc, const double *waves, int nw,
-                             struct pz_path_rng *rng, double *out, struct pz_path_stats *st)
+static void line_nee(const struct pz_world *w, int l, double ps, const double o[3],
+                     const double d[3], double tseg, double gain, int lay,
+                     const struct pz_pmedium_coef *mc, const double *waves, int nw,
+                     struct pz_path_rng *rng, double *out, struct pz_path_stats *st)
 {
-	double ps;
-	double u0 = pz_path_rand(rng), u1 = pz_path_rand(rng);
-	int l = pz_world_pick_light(w, u0, &ps);
-	if (l < 0 || !light_is_delta(&w->light[l]) || !(ps > 0.0))
-		return;
 	double pdf;
-	double t = pz_vol_point_line(b->o, b->d, tseg, w->light[l].pos, mc->g, u1,
-	                             pz_path_rand(rng), &pdf);
+	double u1 = pz_path_rand(rng), u2 = pz_path_rand(rng);
+	double t = pz_vol_point_line(o, d, tseg, w->light[l].pos, mc->g, u1, u2, &pdf);
 	if (!(pdf > 0.0) || !isfinite(t))
 		return;
-	double x[3] = { b->o[0] + t * b->d[0], b->o[1] + t * b->d[1], b->o[2] + t * b->d[2] };
+	double x[3] = { o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2] };
 	double u[2] = { 0.5, 0.5 };
 	struct pz_light_li s;
 	if (pz_light_sample_li(&w->light[l], x, waves[0], u, &s) != 0 || !(s.li > 0.0))
@@ -125,15 +123,165 @@ static void medium_nee_delta(const struct pz_world *w, const struct branch *b, d
 	struct pz_ns_from none = PZ_NS_FROM_NONE;
 	if (!pz_path_visible(w, x, s.wi, s.dist_mm, &none))
 		return;
-	double g = b->beta * exp(-mc->sigma_t * (t + s.dist_mm)) * mc->sigma_s / pdf *
-	           pz_hg_eval(mc->g, pz_dot3(b->d, s.wi)) / ps;
-	int lay = layer_of(b->flags | EV_SCENE);
+	double g = gain * exp(-mc->sigma_t * (t + s.dist_mm)) * mc->sigma_s / pdf *
+	           pz_hg_eval(mc->g, pz_dot3(d, s.wi)) / ps;
 	out[lay * nw] += g * s.li;
 	for (int k = 1; k < nw; k++) {
 		struct pz_light_li sk;
 		if (pz_light_sample_li(&w->light[l], x, waves[k], u, &sk) == 0)
 			out[lay * nw + k] += g * sk.li;
 	}
+}
+
+/*
+** The halo strategy. Seen from a vertex y, the light a point lamp scatters
+** into a ray of direction w in fog grows as 1 / alpha toward the lamp's
+** direction (alpha the angle between them: the ray passes the lamp at
+** distance |y - lamp| sin alpha), and faster still for a forward phase
+** function. A direction drawn by the BSDF or the phase function reaches the
+** small alphas rarely, with huge weights: the fireflies of the fog renders
+** (the lamps' halos seen by secondary rays). halo_sample draws w about the
+** lamp's direction instead, alpha uniform on [0, HALO_CONE] (solid-angle
+** density 1 / (2 pi HALO_CONE sin alpha), which cancels the 1 / alpha), and
+** the in-scatter along it is combined with the one along the path's own
+** next segment by the balance heuristic on the density of w (the light pick
+** and the point along the ray are drawn alike by both).
+*/
+#define HALO_CONE (0.5 * M_PI)
+
+/* The halo strategy's density (sr^-1) of the direction wo from y toward the
+ * lamp at lp. */
+static double halo_pdf(const double y[3], const double lp[3], const double wo[3])
+{
+	double a[3] = { lp[0] - y[0], lp[1] - y[1], lp[2] - y[2] };
+	double r = sqrt(pz_dot3(a, a));
+	if (!(r > 0.0))
+		return 0.0;
+	double c = pz_dot3(a, wo) / r;
+	if (c >= 1.0)
+		return HUGE_VAL;
+	if (!(acos(c) < HALO_CONE))
+		return 0.0;
+	return 1.0 / (2.0 * M_PI * HALO_CONE * sqrt(1.0 - c * c));
+}
+
+/* MIS weight of the path's own segment (o, d) for the in-scatter of lamp l:
+ * 1 unless its direction was sampled where the halo strategy ran. */
+static double halo_weight_path(const struct pz_world *w, const struct branch *b, int l)
+{
+	if (!b->halo_mis)
+		return 1.0;
+	double pb = halo_pdf(b->o, w->light[l].pos, b->d);
+	return isinf(pb) ? 0.0 : b->halo_pa / (b->halo_pa + pb);
+}
+
+/*
+** Next-event estimation to a delta light from the medium along the path's
+** segment o + t d, 0 <= t < tseg (line_nee), MIS against the halo strategy
+** where it ran. Delta lights are reached from media only here and by
+** halo_sample; area lights only at the free-flight vertices
+** (medium_nee_area).
+*/
+static void medium_nee_delta(const struct pz_world *w, const struct branch *b, double tseg,
+                             const struct pz_pmedium_coef *mc, const double *waves, int nw,
+                             struct pz_path_rng *rng, double *out, struct pz_path_stats *st)
+{
+	double ps;
+	double u0 = pz_path_rand(rng);
+	int l = pz_world_pick_light(w, u0, &ps);
+	if (l < 0 || !light_is_delta(&w->light[l]) || !(ps > 0.0))
+		return;
+	double mis = halo_weight_path(w, b, l);
+	if (!(mis > 0.0))
+		return;
+	line_nee(w, l, ps, b->o, b->d, tseg, b->beta * mis, layer_of(b->flags | EV_SCENE), mc, waves,
+	         nw, rng, out, st);
+}
+
+/*
+** The halo strategy at the vertex y of a branch in medium med (reflection
+** side of a surface, or a medium vertex): a lamp picked, a direction wo drawn
+** about it, the ray traced to its first surface, the in-scatter along it by
+** line_nee. f_pa(ctx, wo, &pa) gives the vertex's f (BSDF times |cos|, or
+** the phase function; 0 where the path could not go) and the density pa of
+** the path's own sampling of wo. hs: the surface hit at y, or NULL in a
+** medium. Wherever it runs, the path's next segment takes the MIS weight
+** (halo_weight_path) if its direction was drawn on the same side.
+*/
+typedef double (*vertex_f)(const void *ctx, const double wo[3], double *pa);
+
+static void halo_sample(const struct pz_world *w, const struct branch *b, const double y[3],
+                        const struct pz_ns_hit *hs, const struct pz_pmedium_coef *mc,
+                        vertex_f f_pa, const void *ctx, int lay, const double *waves, int nw,
+                        struct pz_path_rng *rng, double *out, struct pz_path_stats *st)
+{
+	double ps;
+	double u0 = pz_path_rand(rng), u1 = pz_path_rand(rng), u2 = pz_path_rand(rng);
+	int l = pz_world_pick_light(w, u0, &ps);
+	if (l < 0 || !(ps > 0.0))
+		return;     /* ran: drew nothing for this pick (its density still counts) */
+	if (!light_is_delta(&w->light[l]))
+		return;
+	const double *lp = w->light[l].pos;
+	double a[3] = { lp[0] - y[0], lp[1] - y[1], lp[2] - y[2] };
+	double r = sqrt(pz_dot3(a, a));
+	if (!(r > 0.0))
+		return;
+	for (int k = 0; k < 3; k++)
+		a[k] /= r;
+	double al = u1 * HALO_CONE, phi = 2.0 * M_PI * u2, e1[3], e2[3], wo[3];
+	pz_tangent_frame(a, e1, e2);
+	double ca = cos(al), sa = sin(al);
+	for (int k = 0; k < 3; k++)
+		wo[k] = ca * a[k] + sa * (cos(phi) * e1[k] + sin(phi) * e2[k]);
+	double pb = halo_pdf(y, lp, wo);
+	if (!(pb > 0.0) || isinf(pb))
+		return;
+	double pa, f = f_pa(ctx, wo, &pa);
+	if (!(f > 0.0))
+		return;
+	struct pz_ns_from from = PZ_NS_FROM_NONE;
+	if (hs)
+		from = (struct pz_ns_from){ hs->face, hs->prim,
+		                            pz_dot3(wo, hs->n) > 0.0 ? PZ_NS_FRONT : PZ_NS_BACK };
+	struct pz_ns_hit h;
+	st->segments++;
+	double tseg = pz_ns_intersect(w->sc, y, wo, 0.0, INFINITY, &from, &h) ? h.t : HUGE_VAL;
+	/* f / pb times the balance weight pb / (pa + pb) */
+	double gain = b->beta * f / (pa + pb);
+	line_nee(w, l, ps, y, wo, tseg, gain, lay, mc, waves, nw, rng, out, st);
+	return;
+}
+
+/* The vertex f of a medium vertex: the phase function (its own sampling density). */
+struct phase_ctx {
+	double g, wi[3];
+};
+
+static double phase_f(const void *ctx, const double wo[3], double *pa)
+{
+	const struct phase_ctx *c = ctx;
+	*pa = pz_hg_eval(c->g, pz_dot3(c->wi, wo));
+	return *pa;
+}
+
+/* The vertex f of a surface vertex, on the side the path arrived from. */
+struct surf_ctx {
+	const struct pz_material *m;
+	const double *wi, *n;
+	double n1, n2, wave;
+};
+
+static double surf_f(const void *ctx, const double wo[3], double *pa)
+{
+	const struct surf_ctx *c = ctx;
+	*pa = 0.0;
+	if (pz_dot3(wo, c->n) * pz_dot3(c->wi, c->n) >= 0.0)
+		return 0.0;        /* not back to the side it came from */
+	double pdf;
+	double f = pz_material_eval(c->m, c->wi, wo, c->n, c->n1, c->n2, c->wave, &pdf);
+	*pa = pdf;
+	return f;
 }
 
 /* Next-event estimation to an area light from the medium vertex x (direction
@@ -312,14 +460,22 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
 						             w->medium_method[b.med] == PZ_PMEDIUM_DIFFUSION;
 						/* no NEE from a jump's end: an area light hit next takes full weight */
 						b.prev_delta = false;
+						b.halo_mis = false;
 						if (dense && medium_jump(w, &mc, x, b.d, &b.beta, b.probe_p, &b.probe_d,
 						                         rng, st)) {
 							b.prev_pdf = 1.0 / (4.0 * M_PI);
 							b.prev_delta = true;
 						} else {
 							double wi[3] = { b.d[0], b.d[1], b.d[2] };
+							if (w->n_light > 0 && !dense) {
+								struct phase_ctx pc = { mc.g, { wi[0], wi[1], wi[2] } };
+								halo_sample(w, &b, x, NULL, &mc, phase_f, &pc,
+								            layer_of(b.flags), waves, nw, rng, out, st);
+								b.halo_mis = true;
+							}
 							double u1 = pz_path_rand(rng), u2 = pz_path_rand(rng);
 							b.prev_pdf = pz_hg_sample(mc.g, wi, u1, u2, b.d);
+							b.halo_pa = b.prev_pdf;
 						}
 						memcpy(b.prev_p, x, sizeof b.prev_p);
 						memcpy(b.o, x, sizeof b.o);
@@ -421,6 +577,20 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
 					}
 				}
 			}
+			/* The halo strategy from a scene surface in a medium (halo_sample) */
+			bool halo = false;
+			if (!dev && b.med >= 0 && !material_is_delta(m) && w->n_light > 0 &&
+			    !(w->medium_method && b.med < w->n_medium_arrays &&
+			      w->medium_method[b.med] == PZ_PMEDIUM_DIFFUSION)) {
+				struct pz_pmedium_coef mc;
+				pz_pmedium_coef(&w->media[b.med], wave_um, &mc);
+				if (mc.sigma_s > 0.0) {
+					struct surf_ctx sc = { m, b.d, h.n, n1, n2, wave_um };
+					halo_sample(w, &b, h.p, &h, &mc, surf_f, &sc, layer_of(b.flags), waves, nw,
+					            rng, out, st);
+					halo = true;
+				}
+			}
 			/* Continue: split the first specular device events, else sample one */
 			double u3[3] = { pz_path_rand(rng), pz_path_rand(rng), pz_path_rand(rng) };
 			struct pz_bsdf_sample s;
@@ -445,6 +615,7 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
 				r.dev_events = b.dev_events + 1;
 				r.flags = b.flags | (ob->kind == PZ_NS_LENS_SURFACE ? EV_GHOST : 0);
 				r.prev_delta = true;
+				r.halo_mis = false;
 				stack[top++] = r;
 				memcpy(s.wo, sp.wo_t, sizeof s.wo);
 				s.event = PZ_EV_SPEC_T;
@@ -467,6 +638,9 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
 			b.beta *= s.weight;
 			b.prev_delta = s.delta;
 			b.prev_pdf = s.pdf;
+			/* MIS with the halo strategy for a diffuse reflection back into its medium */
+			b.halo_mis = halo && !s.delta && s.event == PZ_EV_DIFF_R;
+			b.halo_pa = s.pdf;
 			memcpy(b.prev_p, h.p, sizeof b.prev_p);
 			/* inside the device only diffuse events count toward the depth */
 			if (!dev || !s.delta)

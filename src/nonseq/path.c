@@ -100,9 +100,9 @@ static bool light_is_delta(const struct pz_light *l)
 ** The in-scatter from the delta light l (picked with probability ps) along the
 ** segment o + t d, 0 <= t < tseg, in a medium of coefficients mc: the
 ** scattering point drawn by equiangular sampling toward the light (Kulla and
-** Fajardo 2012) or by phase-line sampling, one-sample MIS
-** (volume_path.h: pz_vol_point_line), weighted by the transmittance to it and
-** along the shadow ray; gain times the estimate is added to layer lay.
+** Fajardo 2012) or by the phase table in the equiangular angle, one-sample
+** MIS (volume_path.h: pz_vol_point_table), weighted by the transmittance to
+** it and along the shadow ray; gain times the estimate is added to layer lay.
 */
 static void line_nee(const struct pz_world *w, int l, double ps, const double o[3],
                      const double d[3], double tseg, double gain, int lay,
@@ -111,7 +111,7 @@ static void line_nee(const struct pz_world *w, int l, double ps, const double o[
 {
 	double pdf;
 	double u1 = pz_path_rand(rng), u2 = pz_path_rand(rng);
-	double t = pz_vol_point_line(o, d, tseg, w->light[l].pos, mc->g, u1, u2, &pdf);
+	double t = pz_vol_point_table(o, d, tseg, w->light[l].pos, mc->g, u1, u2, &pdf);
 	if (!(pdf > 0.0) || !isfinite(t))
 		return;
 	double x[3] = { o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2] };

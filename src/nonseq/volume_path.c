@@ -287,6 +287,85 @@ double pz_vol_point_line(const double o[3], const double d[3], double tmax, cons
 	return t;
 }
 
+/* The phase table of pz_vol_phase_table: bin values v[0..N-1] and their sum;
+ * false when lp is on the line or the range is empty. */
+static bool phase_table(double t0, double h, double tmax, double g, double *a, double *b,
+                        double v[PZ_VOL_TABLE_BINS], double *sum)
+{
+	if (!(h > 1e-12 * (fabs(t0) + 1.0)))
+		return false;
+	*a = atan2(-t0, h);
+	*b = isfinite(tmax) ? atan2(tmax - t0, h) : 0.5 * M_PI;
+	if (!(*b > *a))
+		return false;
+	double dth = (*b - *a) / PZ_VOL_TABLE_BINS, prev = pz_hg_eval(g, -sin(*a));
+	*sum = 0.0;
+	for (int k = 0; k < PZ_VOL_TABLE_BINS; k++) {
+		double next = pz_hg_eval(g, -sin(*a + (k + 1) * dth));
+		v[k] = fmax(prev, next);
+		*sum += v[k];
+		prev = next;
+	}
+	return *sum > 0.0;
+}
+
+double pz_vol_phase_table(const double o[3], const double d[3], double tmax, const double lp[3],
+                          double g, double u, double *pdf)
+{
+	double t0, h, a, b, v[PZ_VOL_TABLE_BINS], sum;
+	foot(o, d, lp, &t0, &h);
+	if (!phase_table(t0, h, tmax, g, &a, &b, v, &sum)) {
+		*pdf = isfinite(tmax) ? 1.0 / tmax : 0.0;
+		return isfinite(tmax) ? u * tmax : 0.0;
+	}
+	double x = u * sum;
+	int k = 0;
+	while (k < PZ_VOL_TABLE_BINS - 1 && x >= v[k]) {
+		x -= v[k];
+		k++;
+	}
+	double f = v[k] > 0.0 ? fmin(1.0, fmax(0.0, x / v[k])) : 0.5;
+	double dth = (b - a) / PZ_VOL_TABLE_BINS, th = a + (k + f) * dth;
+	double t = t0 + h * tan(th);
+	if (t < 0.0)
+		t = 0.0;
+	if (t > tmax)
+		t = tmax;
+	/* density in theta v_k / (sum dth); dt / dtheta = h / cos^2 */
+	double c = cos(th);
+	*pdf = v[k] / (sum * dth) * c * c / h;
+	return t;
+}
+
+double pz_vol_phase_table_pdf(const double o[3], const double d[3], double tmax,
+                              const double lp[3], double g, double t)
+{
+	if (!(t >= 0.0 && t <= tmax))
+		return 0.0;
+	double t0, h, a, b, v[PZ_VOL_TABLE_BINS], sum;
+	foot(o, d, lp, &t0, &h);
+	if (!phase_table(t0, h, tmax, g, &a, &b, v, &sum))
+		return isfinite(tmax) ? 1.0 / tmax : 0.0;
+	double th = atan2(t - t0, h), dth = (b - a) / PZ_VOL_TABLE_BINS;
+	int k = (int)floor((th - a) / dth);
+	k = k < 0 ? 0 : k >= PZ_VOL_TABLE_BINS ? PZ_VOL_TABLE_BINS - 1 : k;
+	double c = cos(th);
+	return v[k] / (sum * dth) * c * c / h;
+}
+
+double pz_vol_point_table(const double o[3], const double d[3], double tmax, const double lp[3],
+                          double g, double u0, double u1, double *pdf)
+{
+	double t, p;
+	if (u0 < 0.75)
+		t = pz_vol_phase_table(o, d, tmax, lp, g, u1, &p);
+	else
+		t = pz_vol_equiangular(o, d, tmax, lp, u1, &p);
+	*pdf = 0.75 * pz_vol_phase_table_pdf(o, d, tmax, lp, g, t) +
+	       0.25 * pz_vol_equiangular_pdf(o, d, tmax, lp, t);
+	return t;
+}
+
 /* NEE from x toward the point light: the radiance scattered at x into the
  * direction of travel -d (d the path's direction at x), per unit sigma_s. */
 static double nee_point(const struct pz_pmedium_coef *c, const double x[3], const double d[3],
@@ -324,6 +403,8 @@ int pz_vol_halo(const struct pz_pmedium *m, double wave_um, const double o[3], c
 			t = pz_vol_equiangular(o, d, tmax, light->pos, u, &pdf);
 		} else if (strat == PZ_VOL_EQUIANGULAR_PHASE) {
 			t = pz_vol_point_line(o, d, tmax, light->pos, c.g, u, rnd(&s), &pdf);
+		} else if (strat == PZ_VOL_EQUIANGULAR_TABLE) {
+			t = pz_vol_point_table(o, d, tmax, light->pos, c.g, u, rnd(&s), &pdf);
 		} else {
 			/* free flight truncated to the segment */
 			t = -log1p(-u * pnone) / c.sigma_t;

@@ -98,8 +98,9 @@ int pz_vol_slab_trace_method(const struct pz_pmedium *m, double wave_um, double 
 enum pz_vol_strategy {
 	PZ_VOL_FREE_FLIGHT = 0,   /* density sigma_t exp(-sigma_t t), truncated to [0, tmax] */
 	PZ_VOL_EQUIANGULAR,       /* density proportional to 1 / |x(t) - light|^2 on [0, tmax] */
-	PZ_VOL_EQUIANGULAR_PHASE  /* one-sample MIS (balance heuristic) of equiangular and
-	                           * of the phase-line sampler below: the render's choice */
+	PZ_VOL_EQUIANGULAR_PHASE, /* one-sample MIS (balance heuristic) of equiangular and
+	                           * of the phase-line sampler below */
+	PZ_VOL_EQUIANGULAR_TABLE  /* pz_vol_point_table: the render's choice */
 };
 
 /*
@@ -136,6 +137,29 @@ double pz_vol_phase_line_pdf(const double o[3], const double d[3], double tmax,
  * *pdf is the mixture density (equiangular + phase-line) / 2 at t. */
 double pz_vol_point_line(const double o[3], const double d[3], double tmax, const double lp[3],
                          double g, double u0, double u1, double *pdf);
+
+/*
+** Phase-table sampling: t in [0, tmax] drawn so that the equiangular angle
+** theta (t = t0 + h tan(theta)) has a piecewise-constant density over
+** PZ_VOL_TABLE_BINS equal bins of [theta_a, theta_b], each bin's value the
+** larger of p(mu) at its two edges (mu = -sin(theta) the cosine between the
+** ray and the direction to lp; p is monotone in it, so the value bounds p
+** over the bin). In theta the single-scattering integrand of a point light is
+** p(mu(theta)) times transmittances and the light's intensity (see above), so
+** this sampler follows it to within the variation of p across one bin, where
+** the phase-line sampler loses a factor sin(scattering angle) near the
+** forward peak. pz_vol_point_table mixes it one-sample with equiangular
+** (3 : 1: equiangular covers a light whose intensity, not the phase
+** function, shapes the integrand); *pdf is the mixture density at t. When lp
+** lies on the ray's line both fall back to uniform on [0, tmax].
+*/
+#define PZ_VOL_TABLE_BINS 64
+double pz_vol_phase_table(const double o[3], const double d[3], double tmax, const double lp[3],
+                          double g, double u, double *pdf);
+double pz_vol_phase_table_pdf(const double o[3], const double d[3], double tmax,
+                              const double lp[3], double g, double t);
+double pz_vol_point_table(const double o[3], const double d[3], double tmax, const double lp[3],
+                          double g, double u0, double u1, double *pdf);
 
 /* A point light for the halo estimator: isotropic, intensity in W/sr (or any
  * unit: the radiance comes out in that unit per mm^2). */

@@ -251,19 +251,25 @@ corpus: $(BUILD)/corpus-read
 
 # Benchmarks: petzval bench (medians of 5 runs, each against a baseline of the
 # same run), with the OpticsDatabase files of the corpus when present.
-bench: $(PETZVAL) $(BUILD)/bench-embree $(BUILD)/bench-render $(BUILD)/bench-lightguide
+bench: $(PETZVAL) $(BUILD)/bench-embree $(BUILD)/bench-render $(BUILD)/bench-lightguide $(BUILD)/bench-fog
 	$(PETZVAL) bench $$( [ -d $(CORPUS)/opticsdb ] && echo --read $(CORPUS)/opticsdb )
 	$(BUILD)/bench-embree
 	PETZVAL=$(PETZVAL) sh tests/bench/bench_stray.sh
 	$(BUILD)/bench-render examples/scenes/room-4m.json
 	$(BUILD)/bench-lightguide examples/scenes/lightguide.json 20
 	$(BUILD)/bench-render tests/bench/emitting-wall.json 160
+	$(BUILD)/bench-fog
 
 # Speed against error of the render's ray path against plain Monte Carlo
 # toward the whole rear surface (tests/bench/bench_render.c).
 $(BUILD)/bench-render: $(BUILD)/tests/bench/bench_render.o $(LIBA)
 	$(LINK) $(LDFLAGS) $< $(LIBA) $(LIBS) -o $@
 -include $(BUILD)/tests/bench/bench_render.d
+
+# The cost of fog on the room against clear air in the same run (tests/bench/bench_fog.c).
+$(BUILD)/bench-fog: $(BUILD)/tests/bench/bench_fog.o $(LIBA)
+	$(LINK) $(LDFLAGS) $< $(LIBA) $(LIBS) -o $@
+-include $(BUILD)/tests/bench/bench_fog.d
 
 # The light guide's luminance map and uniformity, forward light tracing
 # against backward path tracing at equal error (tests/bench/bench_lightguide.c).

@@ -141,13 +141,27 @@ static void line_nee(const struct pz_world *w, int l, double ps, const double o[
 ** function. A direction drawn by the BSDF or the phase function reaches the
 ** small alphas rarely, with huge weights: the fireflies of the fog renders
 ** (the lamps' halos seen by secondary rays). halo_sample draws w about the
-** lamp's direction instead, alpha uniform on [0, HALO_CONE] (solid-angle
-** density 1 / (2 pi HALO_CONE sin alpha), which cancels the 1 / alpha), and
-** the in-scatter along it is combined with the one along the path's own
-** next segment by the balance heuristic on the density of w (the light pick
-** and the point along the ray are drawn alike by both).
+** lamp's direction instead, alpha from an even mixture of uniform on [0,
+** HALO_CONE] (solid-angle density 1 / (2 pi HALO_CONE sin alpha), which
+** cancels the 1 / alpha) and log-uniform on [HALO_MIN, HALO_CONE] (denser
+** still near the lamp: where the vertex's own density is large too, a
+** forward phase function aimed at the lamp, the balance weight then keeps
+** the sample's value within a few times the halo's mean), and the in-scatter
+** along it is combined with the one along the path's own next segment by the
+** balance heuristic on the density of w (the light pick and the point along
+** the ray are drawn alike by both).
 */
 #define HALO_CONE (0.5 * M_PI)
+#define HALO_MIN 1e-3
+
+/* The density in alpha of the halo strategy's mixture. */
+static double halo_pdf_alpha(double al)
+{
+	double p = 0.5 / HALO_CONE;
+	if (al >= HALO_MIN && al < HALO_CONE)
+		p += 0.5 / (al * log(HALO_CONE / HALO_MIN));
+	return p;
+}
 
 /* The halo strategy's density (sr^-1) of the direction wo from y toward the
  * lamp at lp. */
@@ -160,9 +174,10 @@ static double halo_pdf(const double y[3], const double lp[3], const double wo[3]
 	double c = pz_dot3(a, wo) / r;
 	if (c >= 1.0)
 		return HUGE_VAL;
-	if (!(acos(c) < HALO_CONE))
+	double al = acos(c);
+	if (!(al < HALO_CONE))
 		return 0.0;
-	return 1.0 / (2.0 * M_PI * HALO_CONE * sqrt(1.0 - c * c));
+	return halo_pdf_alpha(al) / (2.0 * M_PI * sin(al));
 }
 
 /* MIS weight of the path's own segment (o, d) for the in-scatter of lamp l:
@@ -229,7 +244,9 @@ static void halo_sample(const struct pz_world *w, const struct branch *b, const 
 		return;
 	for (int k = 0; k < 3; k++)
 		a[k] /= r;
-	double al = u1 * HALO_CONE, phi = 2.0 * M_PI * u2, e1[3], e2[3], wo[3];
+	double al = u1 < 0.5 ? 2.0 * u1 * HALO_CONE
+	                     : HALO_MIN * pow(HALO_CONE / HALO_MIN, 2.0 * u1 - 1.0);
+	double phi = 2.0 * M_PI * u2, e1[3], e2[3], wo[3];
 	pz_tangent_frame(a, e1, e2);
 	double ca = cos(al), sa = sin(al);
 	for (int k = 0; k < 3; k++)
@@ -467,7 +484,7 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
 							b.prev_delta = true;
 						} else {
 							double wi[3] = { b.d[0], b.d[1], b.d[2] };
-							if (w->n_light > 0 && !dense) {
+							if (w->n_light > 0 && !dense && !w->no_halo_strategy) {
 								struct phase_ctx pc = { mc.g, { wi[0], wi[1], wi[2] } };
 								halo_sample(w, &b, x, NULL, &mc, phase_f, &pc,
 								            layer_of(b.flags), waves, nw, rng, out, st);
@@ -580,6 +597,7 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
 			/* The halo strategy from a scene surface in a medium (halo_sample) */
 			bool halo = false;
 			if (!dev && b.med >= 0 && !material_is_delta(m) && w->n_light > 0 &&
+			    !w->no_halo_strategy &&
 			    !(w->medium_method && b.med < w->n_medium_arrays &&
 			      w->medium_method[b.med] == PZ_PMEDIUM_DIFFUSION)) {
 				struct pz_pmedium_coef mc;

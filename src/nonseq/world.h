@@ -64,6 +64,8 @@ struct pz_world {
 	                               * or a material disperses) */
 	double wave_lo, wave_hi;      /* sampled range (um) */
 	int split_depth;              /* DEVICE: Fresnel splitting at the first this many events */
+	bool no_halo_strategy;        /* media: no halo strategy (path.c), for the tests'
+	                               * comparison of the estimators; false by default */
 	/* what the scene contains, for the automatic model and to skip effects */
 	bool any_coating;
 	char lens_name[128];

@@ -152,7 +152,8 @@ static void line_nee(const struct pz_world *w, int l, double ps, const double o[
 ** the ray are drawn alike by both).
 */
 #define HALO_CONE (0.5 * M_PI)
-#define HALO_MIN 1e-3
+#define HALO_MIN 1e-6
+#define SEG_PICK_MAX 64          /* lights up to which the line NEE picks per segment */
 
 /* The density in alpha of the halo strategy's mixture. */
 static double halo_pdf_alpha(double al)
@@ -180,14 +181,74 @@ static double halo_pdf(const double y[3], const double lp[3], const double wo[3]
 	return halo_pdf_alpha(al) / (2.0 * M_PI * sin(al));
 }
 
-/* MIS weight of the path's own segment (o, d) for the in-scatter of lamp l:
- * 1 unless its direction was sampled where the halo strategy ran. */
-static double halo_weight_path(const struct pz_world *w, const struct branch *b, int l)
+/*
+** The light pick of the line NEE along the segment o + t d, 0 <= t < tseg:
+** half by luminous flux (every light keeps a share), half by each delta
+** light's unoccluded equiangular estimate of its in-scatter along the
+** segment, I (theta_b - theta_a) / h (I toward the point of the segment
+** nearest the light, h its distance from the line, at least 1 mm): no rays,
+** and the lamp a ray passes close to is the one chosen (in a room of six
+** lamps the flux pick alone wastes most line samples on far lamps). prob[l]
+** for each light (n_light of them).
+*/
+static void seg_pick_probs(const struct pz_world *w, const double o[3], const double d[3],
+                           double tseg, double wave, double *prob)
+{
+	double wsum = 0.0;
+	for (int l = 0; l < w->n_light; l++) {
+		prob[l] = 0.0;
+		const struct pz_light *L = &w->light[l];
+		if (!light_is_delta(L))
+			continue;
+		double v[3] = { L->pos[0] - o[0], L->pos[1] - o[1], L->pos[2] - o[2] };
+		double t0 = pz_dot3(v, d);
+		double h = sqrt(fmax(0.0, pz_dot3(v, v) - t0 * t0));
+		double tf = t0 < 0.0 ? 0.0 : t0 > tseg ? tseg : t0;
+		double x[3] = { o[0] + tf * d[0], o[1] + tf * d[1], o[2] + tf * d[2] };
+		const double u[2] = { 0.5, 0.5 };
+		struct pz_light_li sl;
+		if (pz_light_sample_li(L, x, wave, u, &sl) != 0 || !(sl.li > 0.0))
+			continue;
+		double hc = fmax(h, 1.0);
+		double a = atan2(-t0, hc), b = isfinite(tseg) ? atan2(tseg - t0, hc) : 0.5 * M_PI;
+		double wt = sl.li * sl.dist_mm * sl.dist_mm * fmax(0.0, b - a) / hc;
+		if (isfinite(wt) && wt > 0.0) {
+			prob[l] = wt;
+			wsum += wt;
+		}
+	}
+	for (int l = 0; l < w->n_light; l++) {
+		double pf = pz_world_light_prob(w, l);
+		prob[l] = wsum > 0.0 ? 0.5 * pf + 0.5 * prob[l] / wsum : pf;
+	}
+}
+
+/* A light drawn from prob (n_light entries, sum 1) for u in [0, 1), or -1. */
+static int pick_from(const struct pz_world *w, const double *prob, double u)
+{
+	int last = -1;
+	for (int l = 0; l < w->n_light; l++) {
+		if (!(prob[l] > 0.0))
+			continue;
+		last = l;
+		if (u < prob[l])
+			return l;
+		u -= prob[l];
+	}
+	return last;
+}
+
+/* MIS weight of the path's own segment (o, d) for the in-scatter of lamp l,
+ * which the segment's pick chose with probability ps_a: 1 unless its
+ * direction was sampled where the halo strategy ran (which picks by flux). */
+static double halo_weight_path(const struct pz_world *w, const struct branch *b, int l,
+                               double ps_a)
 {
 	if (!b->halo_mis)
 		return 1.0;
-	double pb = halo_pdf(b->o, w->light[l].pos, b->d);
-	return isinf(pb) ? 0.0 : b->halo_pa / (b->halo_pa + pb);
+	double pb = halo_pdf(b->o, w->light[l].pos, b->d) * pz_world_light_prob(w, l);
+	double pa = b->halo_pa * ps_a;
+	return isinf(pb) ? 0.0 : pa / (pa + pb);
 }
 
 /*
@@ -201,12 +262,19 @@ static void medium_nee_delta(const struct pz_world *w, const struct branch *b, d
                              const struct pz_pmedium_coef *mc, const double *waves, int nw,
                              struct pz_path_rng *rng, double *out, struct pz_path_stats *st)
 {
+	double u0 = pz_path_rand(rng), prob[SEG_PICK_MAX];
+	int l;
 	double ps;
-	double u0 = pz_path_rand(rng);
-	int l = pz_world_pick_light(w, u0, &ps);
+	if (w->n_light <= SEG_PICK_MAX) {
+		seg_pick_probs(w, b->o, b->d, tseg, waves[0], prob);
+		l = pick_from(w, prob, u0);
+		ps = l >= 0 ? prob[l] : 0.0;
+	} else {
+		l = pz_world_pick_light(w, u0, &ps);
+	}
 	if (l < 0 || !light_is_delta(&w->light[l]) || !(ps > 0.0))
 		return;
-	double mis = halo_weight_path(w, b, l);
+	double mis = halo_weight_path(w, b, l, ps);
 	if (!(mis > 0.0))
 		return;
 	line_nee(w, l, ps, b->o, b->d, tseg, b->beta * mis, layer_of(b->flags | EV_SCENE), mc, waves,
@@ -264,9 +332,15 @@ static void halo_sample(const struct pz_world *w, const struct branch *b, const 
 	struct pz_ns_hit h;
 	st->segments++;
 	double tseg = pz_ns_intersect(w->sc, y, wo, 0.0, INFINITY, &from, &h) ? h.t : HUGE_VAL;
-	/* f / pb times the balance weight pb / (pa + pb) */
-	double gain = b->beta * f / (pa + pb);
-	line_nee(w, l, ps, y, wo, tseg, gain, lay, mc, waves, nw, rng, out, st);
+	/* the path's own segment along wo would pick l with ps_a (seg_pick_probs) */
+	double ps_a = ps, prob[SEG_PICK_MAX];
+	if (w->n_light <= SEG_PICK_MAX) {
+		seg_pick_probs(w, y, wo, tseg, waves[0], prob);
+		ps_a = prob[l];
+	}
+	/* f / (ps pb) times the balance weight ps pb / (ps_a pa + ps pb) */
+	double gain = b->beta * f / (ps_a * pa + ps * pb);
+	line_nee(w, l, 1.0, y, wo, tseg, gain, lay, mc, waves, nw, rng, out, st);
 	return;
 }
 

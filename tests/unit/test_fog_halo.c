@@ -18,7 +18,9 @@
 #include "nonseq/render.h"
 #include "nonseq/world.h"
 
-static void fog_floor(bool halo, double *mean, double *se)
+/* lamps: bit 0 the lamp 500 mm over the floor, bit 1 a second one, 10 times
+ * brighter, 1 m to the side and 1 m over the floor; spp samples */
+static void fog_floor_lamps(bool halo, int lamps, uint64_t spp, double *mean, double *se)
 {
 	struct pz_world w;
 	cr_assert_eq(pz_world_init(&w, NULL), 0);
@@ -31,14 +33,18 @@ static void fog_floor(bool halo, double *mean, double *se)
 	double v[12] = { -X, -X, z, X, -X, z, X, X, z, -X, X, z };
 	unsigned t[6] = { 0, 1, 2, 0, 2, 3 };
 	cr_assert_geq(pz_world_add_mesh(&w, "floor", v, 4, t, 2, mat, -1), 0);
-	struct pz_light l;
-	pz_light_init(&l, PZ_LIGHT_POINT, "lamp");
-	l.pos[0] = 300.0;
-	l.pos[2] = -1500.0;
-	l.unit = PZ_LIGHT_CANDELA;
-	l.value = 1000.0;
-	pz_spectrum_init(&l.spectrum, PZ_SPECTRUM_E);
-	cr_assert_geq(pz_world_add_light(&w, &l, NULL), 0);
+	for (int k = 0; k < 2; k++) {
+		if (!(lamps & (1 << k)))
+			continue;
+		struct pz_light l;
+		pz_light_init(&l, PZ_LIGHT_POINT, k ? "far lamp" : "lamp");
+		l.pos[0] = k ? -1000.0 : 300.0;
+		l.pos[2] = k ? -1000.0 : -1500.0;
+		l.unit = PZ_LIGHT_CANDELA;
+		l.value = k ? 10000.0 : 1000.0;
+		pz_spectrum_init(&l.spectrum, PZ_SPECTRUM_E);
+		cr_assert_geq(pz_world_add_light(&w, &l, NULL), 0);
+	}
 	struct pz_pmedium md;
 	pz_pmedium_init(&md, "fog", 2e-3, 0.9, 0.85);
 	cr_assert_eq(pz_pmedium_check(&md, NULL, 0), 0);
@@ -53,13 +59,34 @@ static void fog_floor(bool halo, double *mean, double *se)
 	cr_assert_eq(pz_world_commit(&w, NULL), 0);
 	struct pz_render_opts o;
 	pz_render_opts_default(&o);
-	o.spp = 256;
+	o.spp = spp;
 	o.threads = 2;
 	struct pz_render_result r;
 	cr_assert_eq(pz_render(&w, &o, &r, NULL), PZ_OK);
 	pz_render_region_mean(&r, 3, 0, 24, 0, 16, mean, se);
 	pz_render_result_release(&r);
 	pz_world_release(&w);
+}
+
+static void fog_floor(bool halo, double *mean, double *se)
+{
+	fog_floor_lamps(halo, 1, 256, mean, se);
+}
+
+/* Two lamps: the image is the sum of the images of each alone (the line
+ * NEE's light pick, by each lamp's in-scatter estimate along the segment,
+ * and its MIS with the halo strategy's flux pick lose nothing). */
+Test(fog_halo, two_lamps_add_up)
+{
+	double m[3], e[3];
+	fog_floor_lamps(true, 3, 128, &m[0], &e[0]);
+	fog_floor_lamps(true, 1, 128, &m[1], &e[1]);
+	fog_floor_lamps(true, 2, 128, &m[2], &e[2]);
+	double sum = m[1] + m[2], se = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+	cr_log_info("two lamps %.6g +- %.3g lx, each alone %.6g + %.6g lx", m[0], e[0], m[1], m[2]);
+	cr_assert(m[2] > 0.2 * m[1], "the far lamp matters: %.4g against %.4g", m[2], m[1]);
+	cr_assert(fabs(m[0] - sum) <= 4.0 * se, "two lamps %.6g, the sum of each alone %.6g (se %.3g)",
+	          m[0], sum, se);
 }
 
 Test(fog_halo, mis_agrees_without_it_and_has_the_smaller_error)

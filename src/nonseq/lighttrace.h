@@ -34,9 +34,14 @@
 ** Flux photons. Emitted by pz_light_sample_emit (light chosen by its
 ** luminous flux) and traced through everything with Russian roulette, each
 ** photon's weight ends as detected (on the sensor), absorbed (by a material,
-** the lens barrel, the stop, or a killed lens ray), escaped (no hit) or
-** removed by roulette (killed weight less the weight added to survivors:
-** zero on average), so the four add up to the emitted weight exactly.
+** the lens barrel, the stop, a killed lens ray, or a medium: at each free-flight
+** collision the 1 - albedo part), escaped (no hit) or removed by roulette
+** (killed weight less the weight added to survivors: zero on average), so the
+** four add up to the emitted weight exactly. In media (the scene's, an
+** object's) flux photons take free flights and scatter by the phase function;
+** image photons carry only the unscattered part (the transmittance of every
+** segment from the light on: what the medium scatters toward the lens is the
+** backward tracer's, by its line NEE toward the lamps).
 */
 #ifndef PZ_NONSEQ_LIGHTTRACE_H
 #define PZ_NONSEQ_LIGHTTRACE_H

@@ -185,14 +185,14 @@ static double halo_pdf(const double y[3], const double lp[3], const double wo[3]
 ** The light pick of the line NEE along the segment o + t d, 0 <= t < tseg:
 ** half by luminous flux (every light keeps a share), half by each delta
 ** light's unoccluded equiangular estimate of its in-scatter along the
-** segment, I (theta_b - theta_a) / h (I toward the point of the segment
-** nearest the light, h its distance from the line, at least 1 mm): no rays,
-** and the lamp a ray passes close to is the one chosen (in a room of six
-** lamps the flux pick alone wastes most line samples on far lamps). prob[l]
-** for each light (n_light of them).
+** segment, its flux times (theta_b - theta_a) / h (h the light's distance
+** from the line, at least 1 mm; the mean intensity stands for the
+** direction's: no rays and no lamp evaluation), so the lamp a ray passes close
+** to is the one chosen (in a room of six lamps the flux pick alone spends
+** most line samples on far lamps). prob[l] for each light (n_light of them).
 */
 static void seg_pick_probs(const struct pz_world *w, const double o[3], const double d[3],
-                           double tseg, double wave, double *prob)
+                           double tseg, double *prob)
 {
 	double wsum = 0.0;
 	for (int l = 0; l < w->n_light; l++) {
@@ -202,16 +202,11 @@ static void seg_pick_probs(const struct pz_world *w, const double o[3], const do
 			continue;
 		double v[3] = { L->pos[0] - o[0], L->pos[1] - o[1], L->pos[2] - o[2] };
 		double t0 = pz_dot3(v, d);
-		double h = sqrt(fmax(0.0, pz_dot3(v, v) - t0 * t0));
-		double tf = t0 < 0.0 ? 0.0 : t0 > tseg ? tseg : t0;
-		double x[3] = { o[0] + tf * d[0], o[1] + tf * d[1], o[2] + tf * d[2] };
-		const double u[2] = { 0.5, 0.5 };
-		struct pz_light_li sl;
-		if (pz_light_sample_li(L, x, wave, u, &sl) != 0 || !(sl.li > 0.0))
-			continue;
-		double hc = fmax(h, 1.0);
-		double a = atan2(-t0, hc), b = isfinite(tseg) ? atan2(tseg - t0, hc) : 0.5 * M_PI;
-		double wt = sl.li * sl.dist_mm * sl.dist_mm * fmax(0.0, b - a) / hc;
+		double h = fmax(1.0, sqrt(fmax(0.0, pz_dot3(v, v) - t0 * t0)));
+		/* theta_b - theta_a in one atan2: theta = atan((t - t0) / h) at t = 0, tseg */
+		double x1 = -t0, x2 = tseg - t0;
+		double dth = isfinite(tseg) ? atan2(h * (x2 - x1), h * h + x1 * x2) : atan2(h, -x1);
+		double wt = pz_world_light_prob(w, l) * dth / h;
 		if (isfinite(wt) && wt > 0.0) {
 			prob[l] = wt;
 			wsum += wt;
@@ -266,7 +261,7 @@ static void medium_nee_delta(const struct pz_world *w, const struct branch *b, d
 	int l;
 	double ps;
 	if (w->n_light <= SEG_PICK_MAX) {
-		seg_pick_probs(w, b->o, b->d, tseg, waves[0], prob);
+		seg_pick_probs(w, b->o, b->d, tseg, prob);
 		l = pick_from(w, prob, u0);
 		ps = l >= 0 ? prob[l] : 0.0;
 	} else {
@@ -335,7 +330,7 @@ static void halo_sample(const struct pz_world *w, const struct branch *b, const 
 	/* the path's own segment along wo would pick l with ps_a (seg_pick_probs) */
 	double ps_a = ps, prob[SEG_PICK_MAX];
 	if (w->n_light <= SEG_PICK_MAX) {
-		seg_pick_probs(w, y, wo, tseg, waves[0], prob);
+		seg_pick_probs(w, y, wo, tseg, prob);
 		ps_a = prob[l];
 	}
 	/* f / (ps pb) times the balance weight ps pb / (ps_a pa + ps pb) */

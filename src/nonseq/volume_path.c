@@ -299,9 +299,14 @@ static bool phase_table(double t0, double h, double tmax, double g, double *a, d
 	if (!(*b > *a))
 		return false;
 	double dth = (*b - *a) / PZ_VOL_TABLE_BINS, prev = pz_hg_eval(g, -sin(*a));
+	/* sin at the bin edges by the angle-addition recurrence (no sin per bin) */
+	double sn = sin(*a), cs = cos(*a), sd = sin(dth), cd = cos(dth);
 	*sum = 0.0;
 	for (int k = 0; k < PZ_VOL_TABLE_BINS; k++) {
-		double next = pz_hg_eval(g, -sin(*a + (k + 1) * dth));
+		double s1 = sn * cd + cs * sd;
+		cs = cs * cd - sn * sd;
+		sn = s1;
+		double next = pz_hg_eval(g, -fmax(-1.0, fmin(1.0, sn)));
 		v[k] = fmax(prev, next);
 		*sum += v[k];
 		prev = next;
@@ -309,15 +314,10 @@ static bool phase_table(double t0, double h, double tmax, double g, double *a, d
 	return *sum > 0.0;
 }
 
-double pz_vol_phase_table(const double o[3], const double d[3], double tmax, const double lp[3],
-                          double g, double u, double *pdf)
+/* Sample t from a built table (pz_vol_phase_table); its density in *pdf. */
+static double table_sample(double t0, double h, double tmax, double a, double b, const double *v,
+                           double sum, double u, double *pdf)
 {
-	double t0, h, a, b, v[PZ_VOL_TABLE_BINS], sum;
-	foot(o, d, lp, &t0, &h);
-	if (!phase_table(t0, h, tmax, g, &a, &b, v, &sum)) {
-		*pdf = isfinite(tmax) ? 1.0 / tmax : 0.0;
-		return isfinite(tmax) ? u * tmax : 0.0;
-	}
 	double x = u * sum;
 	int k = 0;
 	while (k < PZ_VOL_TABLE_BINS - 1 && x >= v[k]) {
@@ -337,6 +337,29 @@ double pz_vol_phase_table(const double o[3], const double d[3], double tmax, con
 	return t;
 }
 
+/* The density of a built table at t in [0, tmax]. */
+static double table_pdf(double t0, double h, double a, double b, const double *v, double sum,
+                        double t)
+{
+	double th = atan2(t - t0, h), dth = (b - a) / PZ_VOL_TABLE_BINS;
+	int k = (int)floor((th - a) / dth);
+	k = k < 0 ? 0 : k >= PZ_VOL_TABLE_BINS ? PZ_VOL_TABLE_BINS - 1 : k;
+	double c = cos(th);
+	return v[k] / (sum * dth) * c * c / h;
+}
+
+double pz_vol_phase_table(const double o[3], const double d[3], double tmax, const double lp[3],
+                          double g, double u, double *pdf)
+{
+	double t0, h, a, b, v[PZ_VOL_TABLE_BINS], sum;
+	foot(o, d, lp, &t0, &h);
+	if (!phase_table(t0, h, tmax, g, &a, &b, v, &sum)) {
+		*pdf = isfinite(tmax) ? 1.0 / tmax : 0.0;
+		return isfinite(tmax) ? u * tmax : 0.0;
+	}
+	return table_sample(t0, h, tmax, a, b, v, sum, u, pdf);
+}
+
 double pz_vol_phase_table_pdf(const double o[3], const double d[3], double tmax,
                               const double lp[3], double g, double t)
 {
@@ -346,22 +369,25 @@ double pz_vol_phase_table_pdf(const double o[3], const double d[3], double tmax,
 	foot(o, d, lp, &t0, &h);
 	if (!phase_table(t0, h, tmax, g, &a, &b, v, &sum))
 		return isfinite(tmax) ? 1.0 / tmax : 0.0;
-	double th = atan2(t - t0, h), dth = (b - a) / PZ_VOL_TABLE_BINS;
-	int k = (int)floor((th - a) / dth);
-	k = k < 0 ? 0 : k >= PZ_VOL_TABLE_BINS ? PZ_VOL_TABLE_BINS - 1 : k;
-	double c = cos(th);
-	return v[k] / (sum * dth) * c * c / h;
+	return table_pdf(t0, h, a, b, v, sum, t);
 }
 
 double pz_vol_point_table(const double o[3], const double d[3], double tmax, const double lp[3],
                           double g, double u0, double u1, double *pdf)
 {
-	double t, p;
+	double t0, h, a, b, v[PZ_VOL_TABLE_BINS], sum, t, p;
+	foot(o, d, lp, &t0, &h);
+	if (!phase_table(t0, h, tmax, g, &a, &b, v, &sum)) {
+		/* on the line: both are uniform */
+		*pdf = isfinite(tmax) ? 1.0 / tmax : 0.0;
+		return isfinite(tmax) ? u1 * tmax : 0.0;
+	}
+	/* one table for the sample and the mixture density */
 	if (u0 < 0.75)
-		t = pz_vol_phase_table(o, d, tmax, lp, g, u1, &p);
+		t = table_sample(t0, h, tmax, a, b, v, sum, u1, &p);
 	else
 		t = pz_vol_equiangular(o, d, tmax, lp, u1, &p);
-	*pdf = 0.75 * pz_vol_phase_table_pdf(o, d, tmax, lp, g, t) +
+	*pdf = 0.75 * (t >= 0.0 && t <= tmax ? table_pdf(t0, h, a, b, v, sum, t) : 0.0) +
 	       0.25 * pz_vol_equiangular_pdf(o, d, tmax, lp, t);
 	return t;
 }

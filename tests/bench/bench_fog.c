@@ -4,16 +4,18 @@
 ** the same view, sensor and samples, rendered in turn in one run (clear air
 ** is the baseline of the same run), repeated; the medians of
 **
-**   - the time per sample (the cost of the media's free flights, line NEE
-**     toward the lamps and the halo strategy),
-**   - the mean relative standard error of the sum layer (each pixel's error
-**     over its value, averaged over the pixels), and
-**   - the efficiency 1 / (relative error^2 x time): its ratio clear / fog is
-**     how much longer fog takes at equal error.
+**   - the time per sample per pixel (the cost of the media's free flights,
+**     line NEE toward the lamps and the halo strategy),
+**   - the relative error of the sum layer: the RMS difference of two renders
+**     with different seeds over sqrt(2), over the image's mean (measured
+**     between independent renders, not from the renders' own error
+**     estimates, which rare bright samples make optimistic at few samples),
+**   - the efficiency 1 / (relative error^2 x time of one render): its ratio
+**     clear / fog is how much longer fog takes at equal error.
 **
 ** Figures only, nothing asserted.
 **
-** Usage: build/bench-fog [nx [spp [runs]]]   (defaults 48, 4, 5; from the top of the checkout)
+** Usage: build/bench-fog [nx [spp [runs]]]   (defaults 48, 16, 5; from the top of the checkout)
 */
 #include <math.h>
 #include <stdio.h>
@@ -74,25 +76,23 @@ static int load(const char *path, int nx, struct pz_world *w, struct pz_lens **L
 	return 0;
 }
 
-/* The mean over pixels of the sum layer's standard error over its value. */
-static double rel_error(const struct pz_render_result *r)
+/* The RMS difference of the sum layers' Y of a and b over sqrt(2), over their mean. */
+static double rel_error(const struct pz_render_result *a, const struct pz_render_result *b)
 {
-	size_t n = (size_t)r->nx * (size_t)r->ny, k = 0;
-	double s = 0.0;
+	size_t n = (size_t)a->nx * (size_t)a->ny;
+	double s = 0.0, m = 0.0;
 	for (size_t p = 0; p < n; p++) {
-		double y = r->xyz[3][3 * p + 1];
-		if (y > 0.0) {
-			s += r->err[3][p] / y;
-			k++;
-		}
+		double ya = a->xyz[3][3 * p + 1], yb = b->xyz[3][3 * p + 1];
+		s += (ya - yb) * (ya - yb);
+		m += 0.5 * (ya + yb);
 	}
-	return k ? s / (double)k : 0.0;
+	return m > 0.0 ? sqrt(s / (2.0 * (double)n)) / (m / (double)n) : 0.0;
 }
 
 int main(int argc, char **argv)
 {
 	int nx = argc > 1 ? atoi(argv[1]) : 48;
-	uint64_t spp = argc > 2 ? (uint64_t)atoll(argv[2]) : 4;
+	uint64_t spp = argc > 2 ? (uint64_t)atoll(argv[2]) : 16;
 	int runs = argc > 3 ? atoi(argv[3]) : 5;
 	if (nx < 4 || spp < 1 || runs < 1 || runs > MAXRUN) {
 		fprintf(stderr, "usage: bench-fog [nx [spp [runs (1 to %d)]]]\n", MAXRUN);
@@ -117,32 +117,37 @@ int main(int argc, char **argv)
 	double t[NSCENE][MAXRUN], e[NSCENE][MAXRUN], eff[NSCENE][MAXRUN], seg[NSCENE][MAXRUN];
 	for (int run = 0; run < runs; run++)
 		for (int k = 0; k < NSCENE; k++) {
-			struct pz_render_opts o;
-			pz_render_opts_default(&o);
-			o.spp = spp;
-			o.seed = 1 + (uint64_t)run;
-			o.threads = 2;
-			struct pz_render_result r;
-			if (pz_render(&w[k], &o, &r, NULL) != PZ_OK) {
-				fprintf(stderr, "bench-fog: render of %s failed\n", path[k]);
-				return 1;
+			struct pz_render_result r[2];
+			for (int i = 0; i < 2; i++) {
+				struct pz_render_opts o;
+				pz_render_opts_default(&o);
+				o.spp = spp;
+				o.seed = 1 + 2 * (uint64_t)run + (uint64_t)i;
+				o.threads = 2;
+				if (pz_render(&w[k], &o, &r[i], NULL) != PZ_OK) {
+					fprintf(stderr, "bench-fog: render of %s failed\n", path[k]);
+					return 1;
+				}
 			}
-			t[k][run] = r.time_s / (double)spp;
-			e[k][run] = rel_error(&r);
-			eff[k][run] = 1.0 / (e[k][run] * e[k][run] * r.time_s);
-			seg[k][run] = (double)r.stats.segments / ((double)spp * r.nx * r.ny);
-			pz_render_result_release(&r);
+			double tr = 0.5 * (r[0].time_s + r[1].time_s);
+			double npix = (double)r[0].nx * (double)r[0].ny;
+			t[k][run] = tr / ((double)spp * npix);
+			e[k][run] = rel_error(&r[0], &r[1]);
+			eff[k][run] = 1.0 / (e[k][run] * e[k][run] * tr);
+			seg[k][run] = (double)r[0].stats.segments / ((double)spp * npix);
+			pz_render_result_release(&r[0]);
+			pz_render_result_release(&r[1]);
 		}
 	printf("the cost of fog, the room through the 100 mm f/2.8 (lens model), %dx%d pixels,\n"
 	       "%llu spp, one wavelength per sample, 2 threads; medians of %d runs, clear air the\n"
 	       "baseline of the same run\n\n",
 	       w[0].sensor.nx, w[0].sensor.ny, (unsigned long long)spp, runs);
-	printf("%-10s %12s %10s %12s %10s %12s %12s\n", "scene", "s/sample", "x clear", "segs/path",
+	printf("%-10s %12s %10s %12s %10s %12s %12s\n", "scene", "us/path", "x clear", "segs/path",
 	       "rel_err", "efficiency", "clear/eff");
 	double t0 = median(t[0], runs), f0 = median(eff[0], runs);
 	for (int k = 0; k < NSCENE; k++) {
 		double tk = median(t[k], runs), fk = median(eff[k], runs);
-		printf("%-10s %12.4g %10.2f %12.1f %10.4f %12.4g %12.2f\n", name[k], tk, tk / t0,
+		printf("%-10s %12.4g %10.2f %12.1f %10.4f %12.4g %12.2f\n", name[k], 1e6 * tk, tk / t0,
 		       median(seg[k], runs), median(e[k], runs), fk, f0 / fk);
 	}
 	for (int k = 0; k < NSCENE; k++) {

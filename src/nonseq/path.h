@@ -103,4 +103,9 @@ bool pz_path_medium_jump(const struct pz_world *w, const struct pz_pmedium_coef 
                          double d[3], double *beta, double probe_p[3], double *probe_d,
                          struct pz_path_rng *rng, struct pz_path_stats *st);
 
+/* The medium (an index of w->media, or -1: clear) a ray is in after it is
+ * transmitted through the hit h into the side of index n2, by the rules of
+ * world.h (the path tracer's and the light tracer's one rule). */
+int pz_path_medium_after(const struct pz_world *w, const struct pz_ns_hit *h, double n2);
+
 #endif

@@ -251,12 +251,13 @@ corpus: $(BUILD)/corpus-read
 
 # Benchmarks: petzval bench (medians of 5 runs, each against a baseline of the
 # same run), with the OpticsDatabase files of the corpus when present.
-bench: $(PETZVAL) $(BUILD)/bench-embree $(BUILD)/bench-render $(BUILD)/bench-lightguide
+bench: $(PETZVAL) $(BUILD)/bench-embree $(BUILD)/bench-render $(BUILD)/bench-lightguide $(BUILD)/bench-dense
 	$(PETZVAL) bench $$( [ -d $(CORPUS)/opticsdb ] && echo --read $(CORPUS)/opticsdb )
 	$(BUILD)/bench-embree
 	PETZVAL=$(PETZVAL) sh tests/bench/bench_stray.sh
 	$(BUILD)/bench-render examples/scenes/room-4m.json
 	$(BUILD)/bench-lightguide examples/scenes/lightguide.json 20
+	$(BUILD)/bench-dense examples/scenes/lightguide-dense.json
 	$(BUILD)/bench-render tests/bench/emitting-wall.json 160
 
 # Speed against error of the render's ray path against plain Monte Carlo
@@ -270,6 +271,12 @@ $(BUILD)/bench-render: $(BUILD)/tests/bench/bench_render.o $(LIBA)
 $(BUILD)/bench-lightguide: $(BUILD)/tests/bench/bench_lightguide.o $(LIBA)
 	$(LINK) $(LDFLAGS) $< $(LIBA) $(LIBS) -o $@
 -include $(BUILD)/tests/bench/bench_lightguide.d
+
+# The dense light guide: forward with and without diffusion jumps against
+# backward path tracing at equal error (tests/bench/bench_dense.c).
+$(BUILD)/bench-dense: $(BUILD)/tests/bench/bench_dense.o $(LIBA)
+	$(LINK) $(LDFLAGS) $< $(LIBA) $(LIBS) -o $@
+-include $(BUILD)/tests/bench/bench_dense.d
 
 # Embree segment rates of the nonsequential scene against bare rtcIntersect1
 # and the sequential trace (tests/bench/bench_embree.c).

@@ -208,8 +208,13 @@ static bool medium_jump(const struct pz_world *w, const struct pz_pmedium_coef *
 	 * here is at most 1.22 (last estimate + distance moved), see above */
 	if (isfinite(*probe_d)) {
 		double mv[3] = { x[0] - probe_p[0], x[1] - probe_p[1], x[2] - probe_p[2] };
-		double up = 1.22 * (*probe_d + sqrt(pz_dot3(mv, mv)) + shift);
+		double moved = sqrt(pz_dot3(mv, mv));
+		double up = 1.22 * (*probe_d + moved + shift);
 		if (0.8 * up - PZ_VOL_JUMP_MARGIN / str < PZ_VOL_JUMP_MIN / str)
+			return false;
+		/* and probe again only a transport mean free path away from the last
+		 * failed probe: deciding from the path's past keeps the walk exact */
+		if (moved < 1.0 / str)
 			return false;
 	}
 	struct pz_ns_from none = PZ_NS_FROM_NONE;
@@ -237,6 +242,7 @@ static bool medium_jump(const struct pz_world *w, const struct pz_pmedium_coef *
 	d[1] = sn * sin(phi);
 	d[2] = mu;
 	*beta *= surv;
+	st->jumps++;
 	return true;
 }
 
@@ -309,6 +315,7 @@ void pz_path_trace_sensor(const struct pz_world *w, const double o[3], const dou
 						b.flags |= EV_SCENE;
 						b.beta *= mc.albedo;
 						b.vol_events++;
+						st->vol_events++;
 						if (!(b.beta > 0.0) || b.vol_events > MAX_VOL_EVENTS)
 							break;
 						if (w->n_light > 0)

@@ -47,6 +47,8 @@ double pz_path_rand(struct pz_path_rng *r);
 /* Segment and event counts (for the speed report). */
 struct pz_path_stats {
 	uint64_t segments, nee, splits;
+	uint64_t vol_events;   /* scattering (or absorbing) collisions in media */
+	uint64_t jumps;        /* dense-media diffusion jumps (volume_path.h) */
 };
 
 #define PZ_PATH_MAXW 8

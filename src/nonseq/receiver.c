@@ -229,6 +229,8 @@ static void acc_add(struct acc *to, const struct acc *from)
 	to->st.segments += from->st.segments;
 	to->st.nee += from->st.nee;
 	to->st.splits += from->st.splits;
+	to->st.vol_events += from->st.vol_events;
+	to->st.jumps += from->st.jumps;
 }
 
 /* ---------------------------------------------------------------- forward */
@@ -341,6 +343,7 @@ static void forward_photon(const struct fwd_job *j, uint64_t id, bool phot, stru
 				for (int k = 0; k < 3; k++)
 					o[k] += sd * d[k];
 				beta *= mc.albedo;
+				a->st.vol_events++;
 				if (!(beta > 0.0))
 					break;
 				bool dense = w->medium_method && med < w->n_medium_arrays &&

@@ -24,6 +24,7 @@
 
 #include "core/alloc.h"
 #include "io/scene.h"
+#include "nonseq/pmedium.h"
 #include "nonseq/receiver.h"
 #include "nonseq/world.h"
 
@@ -345,4 +346,61 @@ Test(receiver, scene_key_errors)
 	          "%s", dl.v[dl.n - 1].detail);
 	pz_diag_list_release(&dl);
 	pz_scene_free(s);
+}
+
+/*
+** The dense-media estimator in the forward light tracer: a diffuser slab in
+** glass (n 1.49, Fresnel, TIR) over the panel, optical depth 60 across its
+** 3 mm (mean free path 0.05 mm, albedo 0.9999, isotropic: transport optical
+** depth 60), traced with analogue collisions ("method": "path") and with the
+** diffusion jumps ("diffusion"). The illuminance through its top face agrees
+** within the errors (the jump is the diffusion approximation inside a sphere
+** kept 2 transport mean free paths from the faces: measured 0.2 sigma apart
+** here: 122.0 +- 4.1 and 120.9 +- 4.1 lx, 242 and 55 collisions per photon), and
+** the jumps happen and replace collisions.
+*/
+static void dense_forward(const char *method, double *mean, double *err,
+                          struct pz_path_stats *st, uint64_t *photons)
+{
+	char media[200];
+	snprintf(media, sizeof media,
+	         "{ \"inside\": \"slab\", \"extinction\": 20, \"albedo\": 0.9999, \"g\": 0,"
+	         "  \"method\": \"%s\" }", method);
+	struct setup u;
+	setup_from(&u, scene_text(", \"pmma\": { \"type\": \"dielectric\", \"index\": 1.49 }",
+	                          ", { \"name\": \"slab\", \"shape\": \"box\", \"size\": [40, 40, 3],"
+	                          "    \"translate\": [0, 0, 2], \"material\": \"pmma\" }",
+	                          media,
+	                          "{ \"name\": \"top\", \"object\": \"slab\", \"face\": \"+z\","
+	                          "  \"size\": [20, 20], \"bins\": [1, 1], \"quantity\": \"illuminance\" }"));
+	cr_assert_eq(u.w.medium_method[0],
+	             strcmp(method, "path") ? PZ_PMEDIUM_DIFFUSION : PZ_PMEDIUM_PATH);
+	struct pz_receiver_result res;
+	run_one(&u, 0, PZ_RCV_FORWARD, 131072, 0, mean, err, &res);
+	*st = res.stats;
+	*photons = res.samples;
+	pz_receiver_result_release(&res);
+	teardown(&u);
+}
+
+Test(receiver, dense_slab_forward_jumps_agree_with_analogue)
+{
+	double mp, ep, md, ed;
+	struct pz_path_stats sp, sd;
+	uint64_t np, nd;
+	dense_forward("path", &mp, &ep, &sp, &np);
+	dense_forward("diffusion", &md, &ed, &sd, &nd);
+	double cp = (double)sp.vol_events / (double)np, cd = (double)sd.vol_events / (double)nd;
+	cr_log_info("dense slab: analogue %g +- %g lx (%.0f collisions per photon), jumps %g +- %g lx "
+	            "(%.0f collisions, %.2f jumps per photon)", mp, ep, cp, md, ed, cd,
+	            (double)sd.jumps / (double)nd);
+	cr_assert(ep < 0.05 * mp && ed < 0.05 * md, "errors %g of %g, %g of %g", ep, mp, ed, md);
+	cr_assert(fabs(mp - md) < 4.0 * sqrt(ep * ep + ed * ed), "analogue %g +- %g, jumps %g +- %g",
+	          mp, ep, md, ed);
+	/* hundreds of collisions per photon without jumps; the jumps replace most */
+	cr_assert(cp > 100.0, "%g collisions per photon", cp);
+	cr_assert_eq(sp.jumps, 0);
+	cr_assert(sd.jumps > 0 && cd < 0.6 * cp, "%g collisions with jumps, %g without", cd, cp);
+	/* less than the bare panel's pi L = 3142 lx (absorption, reflection back) */
+	cr_assert(md < 3142.0 && md > 0.0, "%g", md);
 }

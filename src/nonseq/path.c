@@ -176,7 +176,8 @@ static void medium_nee_area(const struct pz_world *w, const struct branch *b, co
 ** the caller takes 0.8 of it: a bound for slabs and convex solids, not for
 ** every shape (see volume_path.h).
 */
-static double boundary_distance(const struct pz_world *w, const double x[3])
+static double boundary_distance(const struct pz_world *w, const double x[3], double stop,
+                                 bool *full, struct pz_path_stats *st)
 {
 	static const double k = 0.57735026918962576;   /* 1 / sqrt(3) */
 	static const double dirs[14][3] = {
@@ -187,9 +188,15 @@ static double boundary_distance(const struct pz_world *w, const double x[3])
 	struct pz_ns_from none = PZ_NS_FROM_NONE;
 	for (int i = 0; i < 14; i++) {
 		struct pz_ns_hit h;
+		st->segments++;
 		if (pz_ns_intersect(w->sc, x, dirs[i], 0.0, best, &none, &h) && h.t < best)
 			best = h.t;
+		if (best < stop) {
+			*full = i == 13;
+			return best;   /* below what a jump needs: the rest cannot help */
+		}
 	}
+	*full = true;
 	return best;
 }
 
@@ -209,12 +216,12 @@ static bool medium_jump(const struct pz_world *w, const struct pz_pmedium_coef *
 	if (isfinite(*probe_d)) {
 		double mv[3] = { x[0] - probe_p[0], x[1] - probe_p[1], x[2] - probe_p[2] };
 		double moved = sqrt(pz_dot3(mv, mv));
-		double up = 1.22 * (*probe_d + moved + shift);
+		double up = 1.22 * (fabs(*probe_d) + moved + shift);
 		if (0.8 * up - PZ_VOL_JUMP_MARGIN / str < PZ_VOL_JUMP_MIN / str)
 			return false;
-		/* and probe again only a transport mean free path away from the last
+		/* and probe again only 2 transport mean free paths away from the last
 		 * failed probe: deciding from the path's past keeps the walk exact */
-		if (moved < 1.0 / str)
+		if (moved < 2.0 / str)
 			return false;
 	}
 	struct pz_ns_from none = PZ_NS_FROM_NONE;
@@ -222,10 +229,13 @@ static bool medium_jump(const struct pz_world *w, const struct pz_pmedium_coef *
 	if (shift > 0.0 && pz_ns_intersect(w->sc, x, d, 0.0, shift, &none, &h))
 		return false;   /* the drift would leave the medium */
 	double xc[3] = { x[0] + shift * d[0], x[1] + shift * d[1], x[2] + shift * d[2] };
-	double rb = boundary_distance(w, xc);
-	st->segments += 15;
+	/* the probe stops as soon as it shows the jump cannot pay */
+	bool full;
+	double need = (PZ_VOL_JUMP_MARGIN + PZ_VOL_JUMP_MIN) / (0.8 * str);
+	double rb = boundary_distance(w, xc, need, &full, st);
+	st->segments++;
 	memcpy(probe_p, xc, 3 * sizeof *xc);
-	*probe_d = rb;
+	*probe_d = full ? rb : -rb;
 	double surv, R = pz_vol_jump_radius(mc, 0.8 * rb, &surv);
 	if (!(R > 0.0) || !isfinite(R))
 		return false;
@@ -234,7 +244,7 @@ static bool medium_jump(const struct pz_world *w, const struct pz_pmedium_coef *
 	double u[3] = { sn * cos(phi), sn * sin(phi), mu };
 	for (int k = 0; k < 3; k++)
 		x[k] = xc[k] + R * u[k];
-	*probe_d = INFINITY;   /* unknown at the new point */
+	/* probe_p, probe_d stay: the ball about xc holds the new point too */
 	mu = 2.0 * pz_path_rand(rng) - 1.0;
 	phi = 2.0 * M_PI * pz_path_rand(rng);
 	sn = sqrt(fmax(0.0, 1.0 - mu * mu));

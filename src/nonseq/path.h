@@ -95,7 +95,12 @@ void pz_path_indices(const struct pz_world *w, const struct pz_ns_hit *h, double
 ** the distance to the nearest surface (estimated by rays). Returns true after
 ** moving x, drawing an isotropic d and multiplying *beta by the survival;
 ** false when no jump pays (then scatter as usual). probe_p, *probe_d: the
-** last probe of this path (start with *probe_d = INFINITY).
+** last probe of this path (start with *probe_d = INFINITY): *probe_d > 0 is
+** the 14-ray estimate of the distance from probe_p to the nearest surface
+** (no surface lies within 0.8 of it, for slabs and convex solids, as the
+** jumps assume; it stays valid after a jump from probe_p), *probe_d < 0 minus
+** an upper bound of it (a probe stopped early, once it showed no jump pays).
+** A failed probe is repeated only 2 transport mean free paths further on.
 */
 bool pz_path_medium_jump(const struct pz_world *w, const struct pz_pmedium_coef *mc, double x[3],
                          double d[3], double *beta, double probe_p[3], double *probe_d,

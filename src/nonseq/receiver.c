@@ -331,13 +331,35 @@ static void forward_photon(const struct fwd_job *j, uint64_t id, bool phot, stru
 	int nt = 0;
 	for (int ev = 0; ev < MAX_EVENTS; ev++) {
 		struct pz_ns_hit h;
-		a->st.segments++;
-		bool hit = pz_ns_intersect(w->sc, o, d, 0.0, INFINITY, &from, &h);
-		double tend = hit ? h.t : HUGE_VAL;
+		bool dense = med >= 0 && w->medium_method && med < w->n_medium_arrays &&
+		             w->medium_method[med] == PZ_PMEDIUM_DIFFUSION;
+		double sd = INFINITY;
+		struct pz_pmedium_coef mc;
 		if (med >= 0) {
-			struct pz_pmedium_coef mc;
 			pz_pmedium_coef(&w->media[med], wave, &mc);
-			double sd = pz_pmedium_sample_distance(mc.sigma_t, pz_path_rand(&rng));
+			sd = pz_pmedium_sample_distance(mc.sigma_t, pz_path_rand(&rng));
+		}
+		/* In a dense medium the last boundary probe (pz_path_medium_jump) leaves
+		 * a ball free of surfaces, centre probe_p, radius 0.8 probe_d when
+		 * probe_d > 0 (a complete probe: the same bound the jumps rely on): a free flight ending inside it crosses no
+		 * surface, so it needs no ray. */
+		bool in_ball = false;
+		if (dense && probe_d > 0.0 && isfinite(probe_d) && isfinite(sd)) {
+			/* both ends inside: the segment is (the ball is convex) */
+			double b2 = 0.64 * probe_d * probe_d * (1.0 - 1e-9);
+			double e[3] = { o[0] + sd * d[0] - probe_p[0], o[1] + sd * d[1] - probe_p[1],
+			                o[2] + sd * d[2] - probe_p[2] };
+			double s0[3] = { o[0] - probe_p[0], o[1] - probe_p[1], o[2] - probe_p[2] };
+			in_ball = pz_dot3(e, e) < b2 && pz_dot3(s0, s0) < b2;
+		}
+		bool hit = false;
+		double tend = HUGE_VAL;
+		if (!in_ball) {
+			a->st.segments++;
+			hit = pz_ns_intersect(w->sc, o, d, 0.0, INFINITY, &from, &h);
+			tend = hit ? h.t : HUGE_VAL;
+		}
+		if (med >= 0) {
 			if (sd < tend) {
 				cross_receivers(j, o, d, sd, beta, t, &nt);
 				for (int k = 0; k < 3; k++)
@@ -346,8 +368,6 @@ static void forward_photon(const struct fwd_job *j, uint64_t id, bool phot, stru
 				a->st.vol_events++;
 				if (!(beta > 0.0))
 					break;
-				bool dense = w->medium_method && med < w->n_medium_arrays &&
-				             w->medium_method[med] == PZ_PMEDIUM_DIFFUSION;
 				if (!dense || !pz_path_medium_jump(w, &mc, o, d, &beta, probe_p, &probe_d,
 				                                   &rng, &a->st)) {
 					double wi[3] = { d[0], d[1], d[2] };

@@ -137,6 +137,7 @@ int main(int argc, char **argv)
 		return 1;
 	double eff[NEST][MAX_RUNS], rat[NEST][MAX_RUNS], mean[NEST][MAX_RUNS], mean_e[NEST][MAX_RUNS];
 	double effm[NEST][MAX_RUNS], ratm[NEST][MAX_RUNS];
+	double rate[2][MAX_RUNS], rate_r[MAX_RUNS];
 	double coll[2][MAX_RUNS], jumps[2][MAX_RUNS], chi2[MAX_RUNS];
 	double nphot = 0.0;
 	for (int k = 0; k < runs; k++) {
@@ -171,6 +172,7 @@ int main(int argc, char **argv)
 				double n = (double)res[e].samples;
 				coll[e][k] = (double)res[e].stats.vol_events / fmax(n, 1.0);
 				jumps[e][k] = (double)res[e].stats.jumps / fmax(n, 1.0);
+				rate[e][k] = res[e].time_s > 0.0 ? n / res[e].time_s : 0.0;
 			}
 			int lit = 0;
 			for (int b = 0; b < nb; b++)
@@ -180,7 +182,8 @@ int main(int argc, char **argv)
 			       e < 2 ? "photons" : "spp    ", res[e].time_s, 100.0 * u.rel_err_median, lit,
 			       nb);
 			if (e < 2)
-				printf(", %.0f collisions and %.2f jumps per photon", coll[e][k], jumps[e][k]);
+				printf(", %.0f collisions, %.2f jumps and %.0f rays per photon", coll[e][k],
+				       jumps[e][k], (double)res[e].stats.segments / fmax((double)res[e].samples, 1.0));
 			printf("\n");
 		}
 		for (int e = 0; e < NEST; e++)
@@ -188,6 +191,7 @@ int main(int argc, char **argv)
 			rat[e][k] = eff[e][k] > 0.0 ? eff[0][k] / eff[e][k] : HUGE_VAL;
 			ratm[e][k] = effm[e][k] > 0.0 ? effm[0][k] / effm[e][k] : HUGE_VAL;
 		}
+		rate_r[k] = rate[1][k] > 0.0 ? rate[0][k] / rate[1][k] : HUGE_VAL;
 		/* bin by bin: the two forward maps */
 		double c2 = 0.0;
 		int nc = 0;
@@ -200,10 +204,10 @@ int main(int argc, char **argv)
 			}
 		}
 		chi2[k] = nc ? c2 / nc : (double)NAN;
-		printf("  run %d: forward with / without jumps chi^2 per bin %.2f over %d bins; "
-		       "efficiency of forward + jumps against: no jumps %.2fx (face mean), %.2fx "
+		printf("  run %d: photons per s with / without jumps %.0f / %.0f = %.2fx; forward with / "
+		       "without jumps chi^2 per bin %.2f over %d bins; efficiency of forward + jumps against: no jumps %.2fx (face mean), %.2fx "
 		       "(median bin), backward %.1fx (face mean), %.1fx (median bin)\n", k + 1,
-		       chi2[k], nc, ratm[1][k], rat[1][k], ratm[2][k], rat[2][k]);
+		       rate[0][k], rate[1][k], rate_r[k], chi2[k], nc, ratm[1][k], rat[1][k], ratm[2][k], rat[2][k]);
 		double n = (double)res[0].samples;
 		for (int b = 0; b < nb; b++) {
 			msum[b] += n * res[0].value[b];
@@ -229,11 +233,12 @@ int main(int argc, char **argv)
 	printf("dense guide, median of %d runs: %.0f collisions per photon without jumps, %.0f with "
 	       "%.2f jumps; at equal RMSE of the face's mean luminance forward + jumps against "
 	       "forward without jumps %.2fx, against backward path tracing %.1fx (efficiency "
-	       "1/(rel. error^2 s): %.3g, %.3g, %.3g); median bin: %.2fx, %.1fx\n",
+	       "1/(rel. error^2 s): %.3g, %.3g, %.3g); median bin: %.2fx, %.1fx; photons per s with "
+	       "jumps against without %.2fx\n",
 	       runs, median(coll[1], runs), median(coll[0], runs), median(jumps[0], runs),
 	       median(ratm[1], runs), median(ratm[2], runs), median(effm[0], runs),
 	       median(effm[1], runs), median(effm[2], runs), median(rat[1], runs),
-	       median(rat[2], runs));
+	       median(rat[2], runs), median(rate_r, runs));
 	struct pz_receiver_result mr = { .nx = r.nx, .ny = r.ny, .value = msum, .err = mvar };
 	for (int b = 0; b < nb; b++) {
 		msum[b] /= nphot;

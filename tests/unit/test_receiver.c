@@ -355,8 +355,8 @@ Test(receiver, scene_key_errors)
 ** depth 60), traced with analogue collisions ("method": "path") and with the
 ** diffusion jumps ("diffusion"). The illuminance through its top face agrees
 ** within the errors (the jump is the diffusion approximation inside a sphere
-** kept 2 transport mean free paths from the faces: measured 0.2 sigma apart
-** here: 122.0 +- 4.1 and 120.9 +- 4.1 lx, 242 and 55 collisions per photon), and
+** kept 2 transport mean free paths from the faces: measured 0.9 sigma apart
+** here: 122.0 +- 4.1 and 117.2 +- 4.1 lx, 242 and 57 collisions per photon), and
 ** the jumps happen and replace collisions.
 */
 static void dense_forward(const char *method, double *mean, double *err,
@@ -401,6 +401,11 @@ Test(receiver, dense_slab_forward_jumps_agree_with_analogue)
 	cr_assert(cp > 100.0, "%g collisions per photon", cp);
 	cr_assert_eq(sp.jumps, 0);
 	cr_assert(sd.jumps > 0 && cd < 0.6 * cp, "%g collisions with jumps, %g without", cd, cp);
+	/* and fewer rays, probes included (flights inside a probed ball cast none;
+	 * measured 246 and 188: the probes cost most of what the jumps save here) */
+	double rp = (double)sp.segments / (double)np, rd = (double)sd.segments / (double)nd;
+	cr_log_info("rays per photon: analogue %.0f, jumps %.0f", rp, rd);
+	cr_assert(rd < 0.9 * rp, "rays per photon: jumps %g, analogue %g", rd, rp);
 	/* less than the bare panel's pi L = 3142 lx (absorption, reflection back) */
 	cr_assert(md < 3142.0 && md > 0.0, "%g", md);
 }

@@ -233,8 +233,8 @@ int main(int argc, char **argv)
 	printf("dense guide, median of %d runs: %.0f collisions per photon without jumps, %.0f with "
 	       "%.2f jumps; at equal RMSE of the face's mean luminance forward + jumps against "
 	       "forward without jumps %.2fx, against backward path tracing %.1fx (efficiency "
-	       "1/(rel. error^2 s): %.3g, %.3g, %.3g); median bin: %.2fx, %.1fx; photons per s with "
-	       "jumps against without %.2fx\n",
+	       "1/(rel. error^2 s): %.3g, %.3g, %.3g); median bin: %.2fx, %.1fx (inf: most bins "
+	       "unlit); photons per s with jumps against without %.2fx\n",
 	       runs, median(coll[1], runs), median(coll[0], runs), median(jumps[0], runs),
 	       median(ratm[1], runs), median(ratm[2], runs), median(effm[0], runs),
 	       median(effm[1], runs), median(effm[2], runs), median(rat[1], runs),

@@ -251,7 +251,7 @@ corpus: $(BUILD)/corpus-read
 
 # Benchmarks: petzval bench (medians of 5 runs, each against a baseline of the
 # same run), with the OpticsDatabase files of the corpus when present.
-bench: $(PETZVAL) $(BUILD)/bench-embree $(BUILD)/bench-render $(BUILD)/bench-lightguide $(BUILD)/bench-fog
+bench: $(PETZVAL) $(BUILD)/bench-embree $(BUILD)/bench-render $(BUILD)/bench-lightguide $(BUILD)/bench-fog $(BUILD)/bench-dense
 	$(PETZVAL) bench $$( [ -d $(CORPUS)/opticsdb ] && echo --read $(CORPUS)/opticsdb )
 	$(BUILD)/bench-embree
 	PETZVAL=$(PETZVAL) sh tests/bench/bench_stray.sh
@@ -259,6 +259,7 @@ bench: $(PETZVAL) $(BUILD)/bench-embree $(BUILD)/bench-render $(BUILD)/bench-lig
 	$(BUILD)/bench-lightguide examples/scenes/lightguide.json 20
 	$(BUILD)/bench-render tests/bench/emitting-wall.json 96 64
 	$(BUILD)/bench-fog
+	$(BUILD)/bench-dense examples/scenes/lightguide-dense.json
 
 # Speed against error of the render's ray path against plain Monte Carlo
 # toward the whole rear surface (tests/bench/bench_render.c).
@@ -276,6 +277,12 @@ $(BUILD)/bench-fog: $(BUILD)/tests/bench/bench_fog.o $(LIBA)
 $(BUILD)/bench-lightguide: $(BUILD)/tests/bench/bench_lightguide.o $(LIBA)
 	$(LINK) $(LDFLAGS) $< $(LIBA) $(LIBS) -o $@
 -include $(BUILD)/tests/bench/bench_lightguide.d
+
+# The dense light guide: forward with and without diffusion jumps against
+# backward path tracing at equal error (tests/bench/bench_dense.c).
+$(BUILD)/bench-dense: $(BUILD)/tests/bench/bench_dense.o $(LIBA)
+	$(LINK) $(LDFLAGS) $< $(LIBA) $(LIBS) -o $@
+-include $(BUILD)/tests/bench/bench_dense.d
 
 # Embree segment rates of the nonsequential scene against bare rtcIntersect1
 # and the sequential trace (tests/bench/bench_embree.c).

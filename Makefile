@@ -263,25 +263,25 @@ bench: $(PETZVAL) $(BUILD)/bench-embree $(BUILD)/bench-render $(BUILD)/bench-lig
 
 # Speed against error of the render's ray path against plain Monte Carlo
 # toward the whole rear surface (tests/bench/bench_render.c).
-$(BUILD)/bench-render: $(BUILD)/tests/bench/bench_render.o $(LIBA)
-	$(LINK) $(LDFLAGS) $< $(LIBA) $(LIBS) -o $@
--include $(BUILD)/tests/bench/bench_render.d
+$(BUILD)/bench-render: $(BUILD)/tests/bench/bench_render.o $(BUILD)/tests/bench/bench_stats.o $(LIBA)
+	$(LINK) $(LDFLAGS) $< $(BUILD)/tests/bench/bench_stats.o $(LIBA) $(LIBS) -o $@
+-include $(BUILD)/tests/bench/bench_render.d $(BUILD)/tests/bench/bench_stats.d
 
 # The cost of fog on the room against clear air in the same run (tests/bench/bench_fog.c).
-$(BUILD)/bench-fog: $(BUILD)/tests/bench/bench_fog.o $(LIBA)
-	$(LINK) $(LDFLAGS) $< $(LIBA) $(LIBS) -o $@
+$(BUILD)/bench-fog: $(BUILD)/tests/bench/bench_fog.o $(BUILD)/tests/bench/bench_stats.o $(LIBA)
+	$(LINK) $(LDFLAGS) $< $(BUILD)/tests/bench/bench_stats.o $(LIBA) $(LIBS) -o $@
 -include $(BUILD)/tests/bench/bench_fog.d
 
 # The light guide's luminance map and uniformity, forward light tracing
 # against the backward luminance meter at equal error (tests/bench/bench_lightguide.c).
-$(BUILD)/bench-lightguide: $(BUILD)/tests/bench/bench_lightguide.o $(LIBA)
-	$(LINK) $(LDFLAGS) $< $(LIBA) $(LIBS) -o $@
+$(BUILD)/bench-lightguide: $(BUILD)/tests/bench/bench_lightguide.o $(BUILD)/tests/bench/bench_stats.o $(LIBA)
+	$(LINK) $(LDFLAGS) $< $(BUILD)/tests/bench/bench_stats.o $(LIBA) $(LIBS) -o $@
 -include $(BUILD)/tests/bench/bench_lightguide.d
 
 # The dense light guide: forward with and without diffusion jumps against
 # backward path tracing at equal error (tests/bench/bench_dense.c).
-$(BUILD)/bench-dense: $(BUILD)/tests/bench/bench_dense.o $(LIBA)
-	$(LINK) $(LDFLAGS) $< $(LIBA) $(LIBS) -o $@
+$(BUILD)/bench-dense: $(BUILD)/tests/bench/bench_dense.o $(BUILD)/tests/bench/bench_stats.o $(LIBA)
+	$(LINK) $(LDFLAGS) $< $(BUILD)/tests/bench/bench_stats.o $(LIBA) $(LIBS) -o $@
 -include $(BUILD)/tests/bench/bench_dense.d
 
 # Embree segment rates of the nonsequential scene against bare rtcIntersect1

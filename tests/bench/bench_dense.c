@@ -32,6 +32,7 @@
 #include <string.h>
 
 #include "core/alloc.h"
+#include "bench_stats.h"
 #include "io/scene.h"
 #include "nonseq/pmedium.h"
 #include "nonseq/volume_path.h"
@@ -43,43 +44,6 @@
 
 static const char *const est_name[NEST] = { "forward + jumps", "forward, no jumps",
                                             "backward path tracing" };
-
-static int cmp(const void *a, const void *b)
-{
-	double x = *(const double *)a, y = *(const double *)b;
-	return x < y ? -1 : x > y;
-}
-
-static double median(double *v, int n)
-{
-	if (n <= 0)
-		return 0.0;
-	qsort(v, (size_t)n, sizeof *v, cmp);
-	return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-static double loadavg(void)
-{
-	FILE *f = fopen("/proc/loadavg", "r");
-	double l = NAN;
-	if (f) {
-		if (fscanf(f, "%lf", &l) != 1)
-			l = NAN;
-		fclose(f);
-	}
-	return l;
-}
-
-static double median_efficiency(const struct pz_receiver_result *r, double *scratch)
-{
-	int n = r->nx * r->ny;
-	for (int b = 0; b < n; b++) {
-		double rel = r->value[b] > 0.0 ? r->err[b] / r->value[b] : HUGE_VAL;
-		scratch[b] = rel > 0.0 && isfinite(rel) && r->time_s > 0.0
-		           ? 1.0 / (rel * rel * r->time_s) : 0.0;
-	}
-	return median(scratch, n);
-}
 
 int main(int argc, char **argv)
 {
@@ -127,7 +91,7 @@ int main(int argc, char **argv)
 	int saved[16];
 	for (int m = 0; m < w.n_media && m < 16; m++)
 		saved[m] = w.medium_method[m];
-	double load0 = loadavg();
+	double load0 = bench_loadavg();
 	printf("  load average before: %.2f (2 cores); %d runs, each forward %.1f s twice then "
 	       "backward %.1f s, one thread\n", load0, runs, secs, 2.0 * secs);
 	int nb = r.nx * r.ny;
@@ -160,7 +124,7 @@ int main(int argc, char **argv)
 			}
 			struct pz_uniformity u;
 			pz_receiver_uniformity(&res[e], &u);
-			eff[e][k] = median_efficiency(&res[e], scratch);
+			eff[e][k] = bench_receiver_efficiency(&res[e]);
 			mean[e][k] = u.mean;
 			mean_e[e][k] = u.mean_err;
 			{
@@ -229,16 +193,16 @@ int main(int argc, char **argv)
 		       fabs(mean[0][k] - mean[1][k]) / hypot(mean_e[0][k], mean_e[1][k]),
 		       fabs(mean[0][k] - mean[2][k]) / hypot(mean_e[0][k], mean_e[2][k]));
 	}
-	printf("  load average after: %.2f\n", loadavg());
+	printf("  load average after: %.2f\n", bench_loadavg());
 	printf("dense guide, median of %d runs: %.0f collisions per photon without jumps, %.0f with "
 	       "%.2f jumps; at equal RMSE of the face's mean luminance forward + jumps against "
 	       "forward without jumps %.2fx, against backward path tracing %.1fx (efficiency "
 	       "1/(rel. error^2 s): %.3g, %.3g, %.3g); median bin: %.2fx, %.1fx (inf: most bins "
 	       "unlit); photons per s with jumps against without %.2fx\n",
-	       runs, median(coll[1], runs), median(coll[0], runs), median(jumps[0], runs),
-	       median(ratm[1], runs), median(ratm[2], runs), median(effm[0], runs),
-	       median(effm[1], runs), median(effm[2], runs), median(rat[1], runs),
-	       median(rat[2], runs), median(rate_r, runs));
+	       runs, bench_median(coll[1], runs), bench_median(coll[0], runs), bench_median(jumps[0], runs),
+	       bench_median(ratm[1], runs), bench_median(ratm[2], runs), bench_median(effm[0], runs),
+	       bench_median(effm[1], runs), bench_median(effm[2], runs), bench_median(rat[1], runs),
+	       bench_median(rat[2], runs), bench_median(rate_r, runs));
 	struct pz_receiver_result mr = { .nx = r.nx, .ny = r.ny, .value = msum, .err = mvar };
 	for (int b = 0; b < nb; b++) {
 		msum[b] /= nphot;

@@ -22,6 +22,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "bench_stats.h"
 #include "io/scene.h"
 #include "lens/glass.h"
 #include "lens/zmx.h"
@@ -30,20 +31,6 @@
 
 #define NSCENE 4
 #define MAXRUN 15
-
-static int cmp(const void *a, const void *b)
-{
-	double x = *(const double *)a, y = *(const double *)b;
-	return x < y ? -1 : x > y;
-}
-
-static double median(const double *v, int n)
-{
-	double t[MAXRUN];
-	memcpy(t, v, (size_t)n * sizeof *t);
-	qsort(t, (size_t)n, sizeof *t, cmp);
-	return n % 2 ? t[n / 2] : 0.5 * (t[n / 2 - 1] + t[n / 2]);
-}
 
 static int load(const char *path, int nx, struct pz_world *w, struct pz_lens **L,
                 struct pz_glass_library *g)
@@ -144,11 +131,11 @@ int main(int argc, char **argv)
 	       w[0].sensor.nx, w[0].sensor.ny, (unsigned long long)spp, runs);
 	printf("%-10s %12s %10s %12s %10s %12s %12s\n", "scene", "us/path", "x clear", "segs/path",
 	       "rel_err", "efficiency", "clear/eff");
-	double t0 = median(t[0], runs), f0 = median(eff[0], runs);
+	double t0 = bench_median(t[0], runs), f0 = bench_median(eff[0], runs);
 	for (int k = 0; k < NSCENE; k++) {
-		double tk = median(t[k], runs), fk = median(eff[k], runs);
+		double tk = bench_median(t[k], runs), fk = bench_median(eff[k], runs);
 		printf("%-10s %12.4g %10.2f %12.1f %10.4f %12.4g %12.2f\n", name[k], 1e6 * tk, tk / t0,
-		       median(seg[k], runs), median(e[k], runs), fk, f0 / fk);
+		       bench_median(seg[k], runs), bench_median(e[k], runs), fk, f0 / fk);
 	}
 	for (int k = 0; k < NSCENE; k++) {
 		pz_world_release(&w[k]);

@@ -28,49 +28,12 @@
 #include <string.h>
 
 #include "core/alloc.h"
+#include "bench_stats.h"
 #include "io/scene.h"
 #include "nonseq/receiver.h"
 #include "nonseq/world.h"
 
 #define MAX_RUNS 9
-
-static int cmp(const void *a, const void *b)
-{
-	double x = *(const double *)a, y = *(const double *)b;
-	return x < y ? -1 : x > y;
-}
-
-static double median(double *v, int n)
-{
-	if (n <= 0)
-		return 0.0;
-	qsort(v, (size_t)n, sizeof *v, cmp);
-	return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-static double loadavg(void)
-{
-	FILE *f = fopen("/proc/loadavg", "r");
-	double l = NAN;
-	if (f) {
-		if (fscanf(f, "%lf", &l) != 1)
-			l = NAN;
-		fclose(f);
-	}
-	return l;
-}
-
-/* The bins' efficiencies 1 / (rel^2 t) (0 without an estimate); their median. */
-static double median_efficiency(const struct pz_receiver_result *r, double *scratch)
-{
-	int n = r->nx * r->ny;
-	for (int b = 0; b < n; b++) {
-		double rel = r->value[b] > 0.0 ? r->err[b] / r->value[b] : HUGE_VAL;
-		scratch[b] = rel > 0.0 && isfinite(rel) && r->time_s > 0.0
-		           ? 1.0 / (rel * rel * r->time_s) : 0.0;
-	}
-	return median(scratch, n);
-}
 
 /* RMS relative error over the bins both maps have an estimate in. */
 static void rms_rel(const struct pz_receiver_result *a, const struct pz_receiver_result *b,
@@ -120,7 +83,7 @@ int main(int argc, char **argv)
 	       path, r.name, r.nx, r.ny, r.width / r.nx, r.height / r.ny,
 	       pz_rcv_quantity_name(r.quantity), r.cone_deg);
 	printf("  petzval's choice: %s\n", why);
-	double load0 = loadavg();
+	double load0 = bench_loadavg();
 	printf("  load average before: %.2f (2 cores); %d runs, each forward %.1f s then backward "
 	       "%.1f s, one thread\n", load0, runs, 0.5 * secs, secs);
 	int nb = r.nx * r.ny;
@@ -149,8 +112,8 @@ int main(int argc, char **argv)
 				return 1;
 			}
 		}
-		ef_run[k] = median_efficiency(&res[0], scratch);
-		eb_run[k] = median_efficiency(&res[1], scratch);
+		ef_run[k] = bench_receiver_efficiency(&res[0]);
+		eb_run[k] = bench_receiver_efficiency(&res[1]);
 		ratio_med[k] = eb_run[k] > 0.0 ? ef_run[k] / eb_run[k] : HUGE_VAL;
 		double rf, rb;
 		rms_rel(&res[0], &res[1], &rf, &rb);
@@ -181,18 +144,18 @@ int main(int argc, char **argv)
 		pz_receiver_result_release(&res[0]);
 		pz_receiver_result_release(&res[1]);
 	}
-	double load1 = loadavg();
+	double load1 = bench_loadavg();
 	printf("  mean luminance over the face (the two estimators must agree):\n");
 	for (int k = 0; k < runs; k++)
 		printf("    run %d: forward %.5g +- %.2g, backward %.5g +- %.2g cd/m^2 (%.1f sigma apart)\n",
 		       k + 1, mean_f[k], mean_fe[k], mean_b[k], mean_be[k],
 		       fabs(mean_f[k] - mean_b[k]) / sqrt(mean_fe[k] * mean_fe[k] + mean_be[k] * mean_be[k]));
 	printf("  load average after: %.2f\n", load1);
-	double m1 = median(ratio_med, runs), m2 = median(ratio_rms, runs);
+	double m1 = bench_median(ratio_med, runs), m2 = bench_median(ratio_rms, runs);
 	printf("forward light tracing against the backward luminance meter at equal RMSE, median of %d "
 	       "runs: %.1fx (median bin efficiency: forward %.3g, backward %.3g per s), %.1fx (RMS "
-	       "relative error over the lit bins)%s\n", runs, m1, median(ef_run, runs),
-	       median(eb_run, runs), m2, chosen == PZ_RCV_FORWARD ? "" : " [petzval chose backward]");
+	       "relative error over the lit bins)%s\n", runs, m1, bench_median(ef_run, runs),
+	       bench_median(eb_run, runs), m2, chosen == PZ_RCV_FORWARD ? "" : " [petzval chose backward]");
 	/* the merged forward map's uniformity */
 	struct pz_receiver_result mr = { .nx = r.nx, .ny = r.ny, .value = msum, .err = mvar };
 	for (int b = 0; b < nb; b++) {

@@ -52,6 +52,7 @@
 #include "core/alloc.h"
 #include "core/clock.h"
 #include "core/diag.h"
+#include "bench_stats.h"
 #include "io/scene.h"
 #include "lens/glass.h"
 #include "lens/zmx.h"
@@ -75,17 +76,6 @@ static void print_diags(const struct pz_diag_list *dl)
 	}
 }
 
-static void loadavg(double *l1)
-{
-	*l1 = NAN;
-	FILE *f = fopen("/proc/loadavg", "r");
-	if (f) {
-		if (fscanf(f, "%lf", l1) != 1)
-			*l1 = NAN;
-		fclose(f);
-	}
-}
-
 /* CPU seconds of the process (all threads): less sensitive than the wall
  * clock to the other jobs of a shared machine. */
 static double cpu_s(void)
@@ -93,20 +83,6 @@ static double cpu_s(void)
 	struct timespec ts;
 	clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
 	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static int cmp_d(const void *a, const void *b)
-{
-	double x = *(const double *)a, y = *(const double *)b;
-	return x < y ? -1 : x > y;
-}
-
-static double median(double *v, int n)
-{
-	double t[MAX_RUNS];
-	memcpy(t, v, (size_t)n * sizeof *t);
-	qsort(t, (size_t)n, sizeof *t, cmp_d);
-	return n % 2 ? t[n / 2] : 0.5 * (t[n / 2 - 1] + t[n / 2]);
 }
 
 /* Relative RMSE of the direct layer's Y against the reference image. */
@@ -392,7 +368,7 @@ int main(int argc, char **argv)
 	                                            PZ_SAMPLE_REAR_SURFACE };
 	size_t np = (size_t)wl.sensor.nx * (size_t)wl.sensor.ny;
 	double l0;
-	loadavg(&l0);
+	l0 = bench_loadavg();
 	printf("speed against error, %s, %dx%d pixels, one wavelength per path, 2 threads, "
 	       "%d runs per point (seeds 1..%d), load average %.2f at the start\n",
 	       path, wl.sensor.nx, wl.sensor.ny, runs, runs, l0);
@@ -457,13 +433,13 @@ int main(int argc, char **argv)
 	       "rel_rmse", "cpu_us/smp", "seg/sample", "mean/ref", "smp_rsd");
 	for (int m = 0; m < N_MODES; m++)
 		for (int k = 0; k < nlev; k++) {
-			T[m][k] = median(tt[m][k], runs);
-			W[m][k] = median(ww[m][k], runs);
-			E[m][k] = median(ee[m][k], runs);
-			MEAN[m] = median(mr[m][k], runs);
+			T[m][k] = bench_median(tt[m][k], runs);
+			W[m][k] = bench_median(ww[m][k], runs);
+			E[m][k] = bench_median(ee[m][k], runs);
+			MEAN[m] = bench_median(mr[m][k], runs);
 			printf("%-10s %6d %10.3f %10.3f %10.5f %12.3f %12.2f %10.5f %9.3f\n", mode_name[m],
 			       spp_of[k], T[m][k], W[m][k], E[m][k], T[m][k] / ((double)np * spp_of[k]) * 1e6,
-			       median(sg[m][k], runs), MEAN[m], spp_of[k] > 1 ? median(sd[m][k], runs) : (double)NAN);
+			       bench_median(sg[m][k], runs), MEAN[m], spp_of[k] > 1 ? bench_median(sd[m][k], runs) : (double)NAN);
 		}
 	/* the time of each mode to reach plain-mc's errors */
 	printf("\nCPU time (both threads) to reach plain-mc's median RMSE at each of its spp:\n");
@@ -541,7 +517,7 @@ int main(int argc, char **argv)
 		       "no Fresnel loss, plain-mc's faces are lossless to match it\n", spp_of[k], a / b, t);
 	}
 	double l1;
-	loadavg(&l1);
+	l1 = bench_loadavg();
 	printf("load average %.2f at the end\n", l1);
 	pz_free(ref);
 	pz_world_release(&wl);

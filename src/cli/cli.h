@@ -152,6 +152,14 @@ struct pz_lens *cli_load_lens(const char *cmd, const struct cli_lens_opts *o, in
 struct pz_lens *cli_open_lens(const char *cmd, const struct cli_lens_opts *o,
                               void (*help)(FILE *), int *status);
 
+/* Read the scene file o->path with its meshes and, with_lens, the lens it
+ * names (NULL when it names none), resolve its materials' catalogue glasses
+ * (the lens's GCAT catalogues first), print the diagnostics. EXIT_OK with
+ * *s (and *lens) set, or the exit status with nothing to free. */
+struct pz_scene;
+int cli_open_scene(const char *cmd, const struct cli_lens_opts *o, bool with_lens,
+                   struct pz_scene **s, struct pz_lens **lens);
+
 /* The exit status of a failed computation: from its status, or from the first
  * error of its diagnostics (none: EXIT_INPUT). The library's bad-argument errors
  * are about this lens, so they are input errors, not usage errors. */

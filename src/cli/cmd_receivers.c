@@ -340,21 +340,11 @@ int cmd_receivers(int argc, char **argv)
 		st = cli_check_output(preview, false);
 	if (st != EXIT_OK)
 		return st;
+	struct pz_scene *s;
+	int ost = cli_open_scene(CMD, &o, false, &s, NULL);
+	if (ost != EXIT_OK)
+		return ost;
 	struct pz_diag_list dl;
-	pz_diag_list_init(&dl);
-	struct pz_scene *s = NULL;
-	int rc = pz_scene_read_file(o.path, &s, &dl);
-	if (rc == PZ_OK)
-		rc = pz_scene_load_assets(s, &dl);
-	if (rc != PZ_OK || dl.n_errors) {
-		cli_print_diags(&dl);
-		pz_diag_list_release(&dl);
-		pz_scene_free(s);
-		return rc == PZ_ERR_IO || rc == PZ_ERR_NOMEM ? EXIT_SYSTEM : EXIT_INPUT;
-	}
-	if (!o.quiet)
-		cli_print_diags(&dl);
-	pz_diag_list_release(&dl);
 	if (!s->n_receivers) {
 		fprintf(stderr, "%s: error: the scene has no receivers (key 'receivers')\n", o.path);
 		pz_scene_free(s);
@@ -441,7 +431,7 @@ int cmd_receivers(int argc, char **argv)
 		return EXIT_SYSTEM;
 	}
 	pz_diag_list_init(&dl);
-	rc = pz_receiver_run(&w, rv, nr, &ro, res, &dl);
+	int rc = pz_receiver_run(&w, rv, nr, &ro, res, &dl);
 	int status = EXIT_OK;
 	if (rc != PZ_OK) {
 		cli_print_diags(&dl);

@@ -360,52 +360,13 @@ int cmd_render(int argc, char **argv)
 		cli_error(CMD, "no output given (-o OUT.exr)");
 		return EXIT_USAGE;
 	}
-	/* The scene, its meshes and its lens */
+	/* The scene, its meshes, its lens and its glasses */
+	struct pz_scene *s;
+	struct pz_lens *lens;
+	int ost = cli_open_scene(CMD, &o, true, &s, &lens);
+	if (ost != EXIT_OK)
+		return ost;
 	struct pz_diag_list dl;
-	pz_diag_list_init(&dl);
-	struct pz_scene *s = NULL;
-	int rc = pz_scene_read_file(o.path, &s, &dl);
-	if (rc == PZ_OK)
-		rc = pz_scene_load_assets(s, &dl);
-	if (rc != PZ_OK || dl.n_errors) {
-		cli_print_diags(&dl);
-		pz_diag_list_release(&dl);
-		pz_scene_free(s);
-		return rc == PZ_ERR_IO || rc == PZ_ERR_NOMEM ? EXIT_SYSTEM : EXIT_INPUT;
-	}
-	if (!o.quiet)
-		cli_print_diags(&dl);
-	pz_diag_list_release(&dl);
-	struct pz_lens *lens = NULL;
-	if (s->camera.zmx_path) {
-		struct cli_lens_opts lo = o;
-		lo.path = s->camera.zmx_path;
-		int st;
-		lens = cli_open_lens(CMD, &lo, NULL, &st);
-		if (!lens) {
-			pz_scene_free(s);
-			return st;
-		}
-	}
-	/* the scene's catalogue glasses, in the lens's GCAT order first */
-	bool any_glass = false;
-	for (size_t i = 0; i < s->n_materials; i++)
-		any_glass = any_glass || s->materials[i].glass;
-	if (any_glass) {
-		int gst;
-		const struct pz_glass_library *lib = cli_glass_library(&o, &gst);
-		pz_diag_list_init(&dl);
-		if (pz_scene_resolve_glass(s, lib, lens ? (const char (*)[40])lens->gcat : NULL,
-		                           lens ? lens->n_gcat : 0, &dl) > 0 || gst != EXIT_OK) {
-			cli_print_diags(&dl);
-			pz_diag_list_release(&dl);
-			if (lens)
-				pz_lens_free(lens);
-			pz_scene_free(s);
-			return gst != EXIT_OK ? gst : EXIT_INPUT;
-		}
-		pz_diag_list_release(&dl);
-	}
 	struct pz_world w;
 	pz_diag_list_init(&dl);
 	if (pz_world_from_scene(&w, s, lens, (enum pz_model)model, &dl)) {
@@ -477,7 +438,7 @@ int cmd_render(int argc, char **argv)
 	sigaction(SIGINT, &sa, NULL);
 	struct pz_render_result r;
 	pz_diag_list_init(&dl);
-	rc = pz_render(&w, &ro, &r, &dl);
+	int rc = pz_render(&w, &ro, &r, &dl);
 	if (ro.progress)
 		fputc('\n', stderr);
 	if (rc != PZ_OK) {

@@ -20,6 +20,9 @@
 #   are contrasts of a few per cent), so the sensor has 100 x 50 pixels, and
 #   the light tracer gets 2500 x its default chunks a sample (about 90 % of
 #   the time) for the whole 90 s.
+# - by name only: room-4m-fog-light, -medium, -dense (the room in fogs of
+#   visibility 100, 30 and 10 m) and room-lamps-clear, room-lamps-fog-light,
+#   -medium, -dense (looking up at two lamps: their halos in the fogs).
 #
 # Usage: sh examples/render-scenes.sh [NAME ...]   (from the top of the checkout)
 # PETZVAL names the binary (default build/petzval); OUT the output directory

@@ -152,6 +152,10 @@ struct pz_lens *cli_load_lens(const char *cmd, const struct cli_lens_opts *o, in
 struct pz_lens *cli_open_lens(const char *cmd, const struct cli_lens_opts *o,
                               void (*help)(FILE *), int *status);
 
+/* The value of an option such as --time at argv[*i]: a positive number of
+ * seconds into *s, *i advanced. EXIT_OK, or EXIT_USAGE with the message said. */
+int cli_seconds_option(const char *cmd, int argc, char **argv, int *i, double *s);
+
 /* Read the scene file o->path with its meshes and, with_lens, the lens it
  * names (NULL when it names none), resolve its materials' catalogue glasses
  * (the lens's GCAT catalogues first), print the diagnostics. EXIT_OK with

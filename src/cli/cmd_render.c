@@ -340,13 +340,8 @@ int cmd_render(int argc, char **argv)
 			else
 				threads = n;
 		} else if (strcmp(a, "--time") == 0) {
-			if (!(v = cli_value(CMD, argc, argv, &i, "a number")) ||
-			    !cli_parse_double(CMD, a, v, &time_s))
+			if (cli_seconds_option(CMD, argc, argv, &i, &time_s) != EXIT_OK)
 				return EXIT_USAGE;
-			if (!(time_s > 0.0)) {
-				cli_error(CMD, "option '--time' must be a positive number of seconds, not '%s'", v);
-				return EXIT_USAGE;
-			}
 		} else if ((rc = cli_arg(CMD, argc, argv, &i, &o, help)) != CLI_NEXT) {
 			return rc;
 		}

@@ -1,11 +1,13 @@
 /*
-** A scene file for the commands that read one (render, receivers): the scene
-** and its meshes, the lens it names, and its materials' catalogue glasses.
+** What the scene commands (render, receivers) share: opening a scene file
+** (its meshes, the lens it names, its materials' catalogue glasses) and
+** their --time option.
 */
 #include "cli.h"
 
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "io/scene.h"
 #include "lens/lens.h"
@@ -64,5 +66,17 @@ int cli_open_scene(const char *cmd, const struct cli_lens_opts *o, bool with_len
 	*sp = s;
 	if (lensp)
 		*lensp = lens;
+	return EXIT_OK;
+}
+
+int cli_seconds_option(const char *cmd, int argc, char **argv, int *i, double *s)
+{
+	const char *opt = argv[*i], *v = cli_value(cmd, argc, argv, i, "a number");
+	if (!v || !cli_parse_double(cmd, opt, v, s))
+		return EXIT_USAGE;
+	if (!(*s > 0.0)) {
+		cli_error(cmd, "option '%s' must be a positive number of seconds, not '%s'", opt, v);
+		return EXIT_USAGE;
+	}
 	return EXIT_OK;
 }

@@ -525,12 +525,21 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
                    const double *waves, int nw, struct pz_path_rng *rng, double *out,
                    struct pz_path_stats *st)
 {
-	pz_path_trace_camera(w, o, d, weight, 0.0, NAN, waves, nw, rng, out, st);
+	pz_path_trace_camera(w, o, d, weight, 0.0, NULL, waves, nw, rng, out, st);
+}
+
+/* The first-vertex number k of u_first if it is in [0, 1), else a random one. */
+static double first_u(const double *u_first, int k, struct pz_path_rng *rng)
+{
+	if (u_first && u_first[k] >= 0.0 && u_first[k] < 1.0)
+		return u_first[k];
+	return pz_path_rand(rng);
 }
 
 void pz_path_trace_camera(const struct pz_world *w, const double o[3], const double d[3],
-                          double weight, double cam_pdf, double light_u, const double *waves,
-                          int nw, struct pz_path_rng *rng, double *out, struct pz_path_stats *st)
+                          double weight, double cam_pdf, const double *u_first,
+                          const double *waves, int nw, struct pz_path_rng *rng, double *out,
+                          struct pz_path_stats *st)
 {
 	double wave_um = waves[0];
 	struct branch stack[MAX_BRANCH];
@@ -623,6 +632,13 @@ void pz_path_trace_camera(const struct pz_world *w, const double o[3], const dou
 				break;                      /* escaped: no environment light */
 			bool dev = is_device_object(w, h.object);
 			bool first_scene = !dev && !(b.flags & EV_SCENE);
+			/* the camera sample's numbers for the camera path's first scene
+			 * vertex (path.h), once: the branches of a split draw their own */
+			const double *uf = NULL;
+			if (first_scene) {
+				uf = u_first;
+				u_first = NULL;
+			}
 			double wo_out[3] = { -b.d[0], -b.d[1], -b.d[2] };
 			/* Emission of an area light */
 			int li = h.object < w->n_obj_map ? w->obj_light[h.object] : -1;
@@ -663,15 +679,8 @@ void pz_path_trace_camera(const struct pz_world *w, const double o[3], const dou
 			/* Next-event estimation (the non-delta part of the material) */
 			if (!material_is_delta(m) && w->n_light > 0) {
 				double ps;
-				double ul;
-				if (first_scene && light_u >= 0.0 && light_u < 1.0) {
-					ul = light_u;           /* stratified over the pixel's samples */
-					light_u = NAN;          /* once per camera path */
-				} else {
-					ul = pz_path_rand(rng);
-				}
-				int l = pz_world_pick_light(w, ul, &ps);
-				double u[2] = { pz_path_rand(rng), pz_path_rand(rng) };
+				int l = pz_world_pick_light(w, first_u(uf, PZ_UF_LIGHT, rng), &ps);
+				double u[2] = { first_u(uf, PZ_UF_POINT, rng), first_u(uf, PZ_UF_POINT + 1, rng) };
 				struct pz_light_li s;
 				if (l >= 0 && pz_light_sample_li(&w->light[l], h.p, wave_um, u, &s) == 0 &&
 				    s.li > 0.0 && !(dev && s.delta)) {
@@ -722,7 +731,8 @@ void pz_path_trace_camera(const struct pz_world *w, const double o[3], const dou
 				}
 			}
 			/* Continue: split the first specular device events, else sample one */
-			double u3[3] = { pz_path_rand(rng), pz_path_rand(rng), pz_path_rand(rng) };
+			double u3[3] = { first_u(uf, PZ_UF_BSDF, rng), first_u(uf, PZ_UF_BSDF + 1, rng),
+			                 first_u(uf, PZ_UF_BSDF + 2, rng) };
 			struct pz_bsdf_sample s;
 			bool split = false;
 			struct pz_split sp;
@@ -779,7 +789,7 @@ void pz_path_trace_camera(const struct pz_world *w, const double o[3], const dou
 			/* Russian roulette on the throughput relative to the camera weight */
 			if (b.depth >= w->rr_depth || b.dev_events > 64) {
 				double q = fmin(0.95, b.beta / weight);
-				if (!(q > 0.0) || pz_path_rand(rng) >= q)
+				if (!(q > 0.0) || first_u(uf, PZ_UF_ROULETTE, rng) >= q)
 					break;
 				b.beta /= q;
 			}

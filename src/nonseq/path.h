@@ -75,13 +75,21 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
 **   point that the render adds (render.c), instead of taking full weight:
 **   the camera ray alone finds a small lamp so seldom that each find is a
 **   firefly. 0: as pz_path_trace.
-** - light_u in [0, 1): the light choice of the next-event estimate at the
-**   path's first scene vertex (once; the camera sample's stratified number,
-**   render.c) instead of a random number. NAN: none.
+** - u_first (NULL: none): the numbers of the path's first scene vertex,
+**   stratified over the pixel's samples by the render (render.c), used once
+**   per camera path (the first branch to reach a scene surface) instead of
+**   random numbers: PZ_UF_N of them, at PZ_UF_LIGHT the light choice of the
+**   next-event estimate, PZ_UF_POINT two for the light point
+**   (pz_light_sample_li's u), PZ_UF_BSDF three for the continuation
+**   (pz_material_sample's u: the event, then the direction), PZ_UF_ROULETTE
+**   one for a Russian roulette there. An entry outside [0, 1) (NAN): a
+**   random number for it.
 */
 void pz_path_trace_camera(const struct pz_world *w, const double o[3], const double d[3],
-                          double weight, double cam_pdf, double light_u, const double *waves,
-                          int nw, struct pz_path_rng *rng, double *out, struct pz_path_stats *st);
+                          double weight, double cam_pdf, const double *u_first,
+                          const double *waves, int nw, struct pz_path_rng *rng, double *out,
+                          struct pz_path_stats *st);
+enum { PZ_UF_LIGHT = 0, PZ_UF_POINT = 1, PZ_UF_BSDF = 3, PZ_UF_ROULETTE = 6, PZ_UF_N = 7 };
 
 /* Nothing between p and the point at distance dist along unit d (the end
  * point's own surface, at dist, does not block). */

@@ -40,7 +40,11 @@
 ** (the wall clock of a shared machine is also printed); the RMSE of a seed
 ** does not depend on the load, so the runs differ in their times only.
 **
-** Usage: build/bench-render [SCENE] [NX] [MAX_SPP] [RUNS] [REF_SPP]
+** The first scene vertex's numbers are stratified over a pixel's samples in
+** every mode (render.h); FIRST=random makes them random but for the light
+** choice, as before that stratification (the reference stays the cached one).
+**
+** Usage: build/bench-render [SCENE] [NX] [MAX_SPP] [RUNS] [REF_SPP] [FIRST]
 */
 #include <math.h>
 #include <stdio.h>
@@ -97,6 +101,10 @@ static double rel_rmse(const struct pz_render_result *a, const double *ref, size
 	return sqrt(s / (double)n) / (m / (double)n);
 }
 
+/* FIRST=random: the first scene vertex's numbers random but for the light
+ * choice (pz_render_opts.first_vertex_random), in every mode */
+static bool random_first;
+
 static int render(const struct pz_world *w, enum pz_lens_sampling smp, uint64_t spp,
                   uint64_t seed, struct pz_render_result *r)
 {
@@ -108,6 +116,7 @@ static int render(const struct pz_world *w, enum pz_lens_sampling smp, uint64_t 
 	o.sampling = smp;
 	o.lt_photons = 0;
 	o.flux_photons = 0;
+	o.first_vertex_random = random_first;
 	return pz_render(w, &o, r, NULL);
 }
 
@@ -312,6 +321,7 @@ int main(int argc, char **argv)
 	int max_spp = argc > 3 ? atoi(argv[3]) : 32;
 	int runs = argc > 4 ? atoi(argv[4]) : 3;
 	uint64_t ref_spp = argc > 5 ? (uint64_t)atoll(argv[5]) : 2048;
+	random_first = argc > 6 && strcmp(argv[6], "random") == 0;
 	if (runs < 1)
 		runs = 1;
 	if (runs > MAX_RUNS)
@@ -370,8 +380,10 @@ int main(int argc, char **argv)
 	double l0;
 	l0 = bench_loadavg();
 	printf("speed against error, %s, %dx%d pixels, one wavelength per path, 2 threads, "
-	       "%d runs per point (seeds 1..%d), load average %.2f at the start\n",
-	       path, wl.sensor.nx, wl.sensor.ny, runs, runs, l0);
+	       "%d runs per point (seeds 1..%d), first scene vertex %s, load average %.2f at the "
+	       "start\n",
+	       path, wl.sensor.nx, wl.sensor.ny, runs, runs,
+	       random_first ? "random (but the light choice)" : "stratified", l0);
 
 	/* the camera alone */
 	printf("\ncamera rays alone (the pixel centres, 16 pupil samples each, one thread, CPU time):\n");

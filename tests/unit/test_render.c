@@ -698,3 +698,138 @@ Test(render, stratified_light_choice)
 	pz_render_result_release(&r);
 	pz_world_release(&w);
 }
+
+/* The view factor from a floor element to a parallel rectangle of which one
+ * corner is straight above it at height 1 and the far corner at (a, b)
+ * (Howell, "A catalog of radiation heat transfer configuration factors",
+ * B-3 / C-11), odd in a and in b, so rectangles anywhere add up by corners. */
+static double corner_factor(double a, double b)
+{
+	double sa = sqrt(1.0 + a * a), sb = sqrt(1.0 + b * b);
+	return (a / sa * atan(b / sa) + b / sb * atan(a / sb)) / (2.0 * M_PI);
+}
+
+/* The illuminance (lx) at (x, y, zw) from a Lambertian rectangle of luminance
+ * L (cd/m^2) over [x0, x1] x [y0, y1] at height c above it, facing down. */
+static double rect_lux(double L, double x0, double x1, double y0, double y1, double c, double x,
+                       double y)
+{
+	double f = corner_factor((x1 - x) / c, (y1 - y) / c) - corner_factor((x0 - x) / c, (y1 - y) / c) -
+	           corner_factor((x1 - x) / c, (y0 - y) / c) + corner_factor((x0 - x) / c, (y0 - y) / c);
+	return M_PI * L * f;
+}
+
+/* A diffuse floor lit by one square lamp beside the field, rendered at 8 spp
+ * with the first scene vertex's numbers random and stratified: per pixel RMS
+ * error against the closed form. */
+static void floor_under_square(bool random_first, uint64_t seed, uint64_t spp, double *rms, double *mean)
+{
+	struct pz_world w;
+	cr_assert_eq(pz_world_init(&w, NULL), 0);
+	double rho = 0.5, zw = -1000.0, c = 200.0, L = 1000.0, N = 16.0;
+	double x0 = 100.0, x1 = 600.0, y0 = -250.0, y1 = 250.0;
+	struct pz_material m;
+	pz_material_init_lambert(&m, "white", rho, 0.0);
+	int mat = pz_world_add_material(&w, &m);
+	const double v[12] = { -5000, -5000, zw, 5000, -5000, zw, 5000, 5000, zw, -5000, 5000, zw };
+	const unsigned t[6] = { 0, 1, 2, 0, 2, 3 };
+	cr_assert_geq(pz_world_add_mesh(&w, "floor", v, 4, t, 2, mat, -1), 0);
+	for (int i = 0; i < 471; i++) {
+		sw_w[i] = 0.360 + 0.001 * i;
+		double y = pz_cie_y(sw_w[i]);
+		sw_v[i] = y > 1e-3 ? pz_spectrum_wave_pdf(sw_w[i]) / y : 0.0;
+	}
+	struct pz_light l;
+	pz_light_init(&l, PZ_LIGHT_RECT, "lamp");
+	l.pos[0] = 0.5 * (x0 + x1);
+	l.pos[1] = 0.5 * (y0 + y1);
+	l.pos[2] = zw + c;
+	const double ax[3] = { 0, 0, -1 }, rx[3] = { 1, 0, 0 };
+	cr_assert_eq(pz_light_set_frame(&l, ax, rx), 0);
+	l.width_mm = x1 - x0;
+	l.height_mm = y1 - y0;
+	l.unit = PZ_LIGHT_NITS;
+	l.value = L;
+	pz_spectrum_init_table(&l.spectrum, sw_w, sw_v, 471);
+	cr_assert_geq(pz_world_add_light(&w, &l, NULL), 0);
+	ideal_camera(&w, 50.0, N, 1.0, zw, 4, 4, 2.0, 2.0);
+	w.max_depth = 1;   /* the lamp by next-event estimation and by the bounce, MIS */
+	struct pz_render_opts o;
+	pz_render_opts_default(&o);
+	o.spp = spp;
+	o.seed = seed;
+	o.threads = 2;
+	o.lt_photons = 0;
+	o.first_vertex_random = random_first;
+	struct pz_render_result r;
+	cr_assert_eq(pz_render(&w, &o, &r, NULL), PZ_OK);
+	double d = w.cam.sensor_z - w.cam.ideal.z_xp, rx_ = w.cam.ideal.r_xp;
+	double mag = -zw / w.cam.sensor_z, ss = 0.0, sm = 0.0;
+	for (int j = 0; j < 4; j++)
+		for (int i = 0; i < 4; i++) {
+			double ref = 0.0;
+			int n = 40;
+			for (int b = 0; b < n; b++)
+				for (int a = 0; a < n; a++) {
+					double x, y;
+					pz_sensor_point(&w.sensor, i, j, (a + 0.5) / n, (b + 0.5) / n, &x, &y);
+					double X = -x * mag, Y = -y * mag;
+					double c2 = d * d / (d * d + x * x + y * y), nw = d / (2.0 * rx_);
+					double Lf = rho / M_PI * rect_lux(L, x0, x1, y0, y1, c, X, Y);
+					ref += M_PI * Lf * c2 * c2 / (4.0 * nw * nw) / (n * n);
+				}
+			double e = r.xyz[0][3 * (size_t)(j * 4 + i) + 1] / ref - 1.0;
+			ss += e * e / 16.0;
+			sm += e / 16.0;
+		}
+	*rms = sqrt(ss);
+	*mean = sm;
+	pz_render_result_release(&r);
+	pz_world_release(&w);
+}
+
+Test(render, stratified_first_vertex)
+{
+	/* the closed form against a quadrature of cos cos / r^2 over the lamp */
+	double q = 0.0;
+	int n = 400;
+	for (int b = 0; b < n; b++)
+		for (int a = 0; a < n; a++) {
+			double x = 100.0 + 500.0 * (a + 0.5) / n, y = -250.0 + 500.0 * (b + 0.5) / n;
+			double r2 = x * x + y * y + 200.0 * 200.0;
+			q += 1000.0 * 200.0 * 200.0 / (r2 * r2) * (500.0 * 500.0 / (n * n));
+		}
+	double cf = rect_lux(1000.0, 100.0, 600.0, -250.0, 250.0, 200.0, 0.0, 0.0);
+	cr_assert(fabs(q / cf - 1.0) < 1e-4, "closed form %.6g lx, quadrature %.6g lx", cf, q);
+	/* at 8 and 256 spp, 4 seeds each: the RMS over the 4 renders, and the
+	 * mean error over all their pixels */
+	const uint64_t spp[2] = { 8, 256 };
+	const double gain[2] = { 1.5, 3.0 };
+	for (int k = 0; k < 2; k++) {
+		double r_rand = 0.0, r_strat = 0.0, m_rand = 0.0, m_strat = 0.0;
+		for (uint64_t s = 1; s <= 4; s++) {
+			double rms, mean;
+			floor_under_square(true, s, spp[k], &rms, &mean);
+			r_rand += rms * rms / 4.0;
+			m_rand += mean / 4.0;
+			floor_under_square(false, s, spp[k], &rms, &mean);
+			r_strat += rms * rms / 4.0;
+			m_strat += mean / 4.0;
+		}
+		r_rand = sqrt(r_rand);
+		r_strat = sqrt(r_strat);
+		cr_log_info("first scene vertex, %d spp: pixels off the closed form by %.4f RMS random, "
+		            "%.4f stratified (%.1fx); mean %+.4f random, %+.4f stratified",
+		            (int)spp[k], r_rand, r_strat, r_rand / r_strat, m_rand, m_strat);
+		/* what stays at 8 spp: the bounce that finds the lamp (MIS), a hit or a
+		 * miss, stratified but discontinuous; the smooth light-point term gains
+		 * as the samples grow (0.099 / 0.053 at 8 spp, 0.016 / 0.0035 at 256) */
+		cr_assert(r_strat * gain[k] < r_rand, "%d spp: stratified %.4f RMS against random %.4f",
+		          (int)spp[k], r_strat, r_rand);
+		/* unbiased: the mean of the 64 pixels is the closed form's within 3
+		 * standard errors of each (sigma / 8) */
+		cr_assert(fabs(m_strat) < 3.0 * r_strat / 8.0 && fabs(m_rand) < 3.0 * r_rand / 8.0,
+		          "%d spp: mean errors %+.4f stratified, %+.4f random", (int)spp[k], m_strat,
+		          m_rand);
+	}
+}

@@ -19,7 +19,7 @@
 #   18 mm on the 50 mm sensor: discs that overlap into a glow, whose edges
 #   are contrasts of a few per cent), so the sensor has 100 x 50 pixels, and
 #   the light tracer gets 2500 x its default chunks a sample (about 90 % of
-#   the time) for the whole 90 s.
+#   the time) for the whole 270 s.
 # - by name only: room-4m-fog-light, -medium, -dense (the room in fogs of
 #   visibility 100, 30 and 10 m) and room-lamps-clear, room-lamps-fog-light,
 #   -medium, -dense (looking up at two lamps: their halos in the fogs).
@@ -38,7 +38,7 @@ mkdir -p "$OUT"
 for name in "$@"; do
 	case $name in
 	fisheye-hall-lamp) opts="--crop 2100,500,300,200" ;;
-	dgauss-lamp-*) opts="--spp 1000 --light-chunks 10000 --time 90 --ghost-preview $OUT/$name-ghost.png" ;;
+	dgauss-lamp-*) opts="--spp 4000 --light-chunks 10000 --time 270 --ghost-preview $OUT/$name-ghost.png" ;;
 	*) opts= ;;
 	esac
 	# shellcheck disable=SC2086

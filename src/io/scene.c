@@ -617,6 +617,18 @@ static const char *const shape_words[] = { "box", "room", "quad", "disc", "spher
 static const char *const unit_words[] = { "mm", "cm", "m", "in", NULL };
 static const double unit_mm_of[] = { 1.0, 10.0, 1000.0, 25.4 };
 
+/* The entry's "name", or "KIND INDEX" when it has none (a copy; NULL and
+ * the error noted when out of memory). */
+static char *entry_name(struct ctx *c, const cJSON *v, const char *kind, size_t index)
+{
+	const char *name = NULL;
+	char b[64];
+	if (string(c, v, "name", &name) > 0)
+		return dup_or_fail(c, name);
+	snprintf(b, sizeof b, "%s %zu", kind, index);
+	return dup_or_fail(c, b);
+}
+
 static void parse_object(struct ctx *c, const cJSON *v, const struct pz_scene *s,
                          struct pz_scene_object *ob, size_t index)
 {
@@ -631,13 +643,7 @@ static void parse_object(struct ctx *c, const cJSON *v, const struct pz_scene *s
 		return;
 	}
 	check_keys(c, v, keys);
-	const char *name = NULL;
-	if (string(c, v, "name", &name) > 0) {
-		ob->name = dup_or_fail(c, name);
-	} else {
-		snprintf(b, sizeof b, "object %zu", index);
-		ob->name = dup_or_fail(c, b);
-	}
+	ob->name = entry_name(c, v, "object", index);
 	const char *mesh = NULL;
 	int shape = -1;
 	int rm = string(c, v, "mesh", &mesh);
@@ -799,13 +805,7 @@ static void parse_light(struct ctx *c, const cJSON *v, const struct pz_scene *s,
 		return;
 	}
 	check_keys(c, v, keys);
-	const char *name = NULL;
-	if (string(c, v, "name", &name) > 0) {
-		L->name = dup_or_fail(c, name);
-	} else {
-		snprintf(b, sizeof b, "light %zu", index);
-		L->name = dup_or_fail(c, b);
-	}
+	L->name = entry_name(c, v, "light", index);
 	int kind = 0;
 	int r = choice(c, v, "type", light_words, &kind);
 	if (r == 0)
@@ -1223,13 +1223,7 @@ static void parse_medium(struct ctx *c, const cJSON *v, const struct pz_scene *s
 		return;
 	}
 	check_keys(c, v, keys);
-	const char *name = NULL;
-	if (string(c, v, "name", &name) > 0) {
-		m->name = dup_or_fail(c, name);
-	} else {
-		snprintf(b, sizeof b, "medium %zu", index);
-		m->name = dup_or_fail(c, b);
-	}
+	m->name = entry_name(c, v, "medium", index);
 	const char *in = NULL;
 	if (string(c, v, "inside", &in) > 0) {
 		m->object = pz_scene_find_object(s, in);
@@ -1401,13 +1395,7 @@ static void parse_receiver(struct ctx *c, const cJSON *v, const struct pz_scene 
 		return;
 	}
 	check_keys(c, v, keys);
-	const char *name = NULL;
-	if (string(c, v, "name", &name) > 0) {
-		r->name = dup_or_fail(c, name);
-	} else {
-		snprintf(b, sizeof b, "receiver %zu", index);
-		r->name = dup_or_fail(c, b);
-	}
+	r->name = entry_name(c, v, "receiver", index);
 	const char *on = NULL;
 	if (string(c, v, "object", &on) > 0) {
 		r->object = pz_scene_find_object(s, on);

@@ -95,9 +95,8 @@ int main(int argc, char **argv)
 	printf("  load average before: %.2f (2 cores); %d runs, each forward %.1f s twice then "
 	       "backward %.1f s, one thread\n", load0, runs, secs, 2.0 * secs);
 	int nb = r.nx * r.ny;
-	double *scratch = pz_malloc((size_t)nb * sizeof *scratch);
 	double *msum = pz_calloc((size_t)nb, sizeof *msum), *mvar = pz_calloc((size_t)nb, sizeof *mvar);
-	if (!scratch || !msum || !mvar)
+	if (!msum || !mvar)
 		return 1;
 	double eff[NEST][MAX_RUNS], rat[NEST][MAX_RUNS], mean[NEST][MAX_RUNS], mean_e[NEST][MAX_RUNS];
 	double effm[NEST][MAX_RUNS], ratm[NEST][MAX_RUNS];
@@ -203,17 +202,7 @@ int main(int argc, char **argv)
 	       bench_median(ratm[1], runs), bench_median(ratm[2], runs), bench_median(effm[0], runs),
 	       bench_median(effm[1], runs), bench_median(effm[2], runs), bench_median(rat[1], runs),
 	       bench_median(rat[2], runs), bench_median(rate_r, runs));
-	struct pz_receiver_result mr = { .nx = r.nx, .ny = r.ny, .value = msum, .err = mvar };
-	for (int b = 0; b < nb; b++) {
-		msum[b] /= nphot;
-		mvar[b] = sqrt(mvar[b]) / nphot;
-	}
-	struct pz_uniformity u;
-	pz_receiver_uniformity(&mr, &u);
-	printf("uniformity of the top face (forward + jumps, %.0f photons): mean %.5g +- %.2g cd/m^2, "
-	       "min/max %.4f +- %.4f, 9-point %.4f +- %.4f, median bin error %.1f%%\n", nphot, u.mean,
-	       u.mean_err, u.minmax, u.minmax_err, u.nine, u.nine_err, 100.0 * u.rel_err_median);
-	pz_free(scratch);
+	bench_print_uniformity("forward + jumps", nphot, r.nx, r.ny, msum, mvar);
 	pz_free(msum);
 	pz_free(mvar);
 	pz_free(rv);

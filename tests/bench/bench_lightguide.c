@@ -87,12 +87,11 @@ int main(int argc, char **argv)
 	printf("  load average before: %.2f (2 cores); %d runs, each forward %.1f s then backward "
 	       "%.1f s, one thread\n", load0, runs, 0.5 * secs, secs);
 	int nb = r.nx * r.ny;
-	double *scratch = pz_malloc((size_t)nb * sizeof *scratch);
 	double *msum = pz_calloc((size_t)nb, sizeof *msum), *mvar = pz_calloc((size_t)nb, sizeof *mvar);
 	double ratio_med[MAX_RUNS], ratio_rms[MAX_RUNS], ef_run[MAX_RUNS], eb_run[MAX_RUNS];
 	double mean_f[MAX_RUNS], mean_fe[MAX_RUNS], mean_b[MAX_RUNS], mean_be[MAX_RUNS];
 	double nphot = 0.0;
-	if (!scratch || !msum || !mvar)
+	if (!msum || !mvar)
 		return 1;
 	for (int k = 0; k < runs; k++) {
 		struct pz_receiver_result res[2];
@@ -157,17 +156,7 @@ int main(int argc, char **argv)
 	       "relative error over the lit bins)%s\n", runs, m1, bench_median(ef_run, runs),
 	       bench_median(eb_run, runs), m2, chosen == PZ_RCV_FORWARD ? "" : " [petzval chose backward]");
 	/* the merged forward map's uniformity */
-	struct pz_receiver_result mr = { .nx = r.nx, .ny = r.ny, .value = msum, .err = mvar };
-	for (int b = 0; b < nb; b++) {
-		msum[b] /= nphot;
-		mvar[b] = sqrt(mvar[b]) / nphot;
-	}
-	struct pz_uniformity u;
-	pz_receiver_uniformity(&mr, &u);
-	printf("uniformity of the top face (forward, %.0f photons): mean %.5g +- %.2g cd/m^2, "
-	       "min/max %.3f +- %.3f, 9-point %.3f +- %.3f, median bin error %.1f%%\n", nphot, u.mean,
-	       u.mean_err, u.minmax, u.minmax_err, u.nine, u.nine_err, 100.0 * u.rel_err_median);
-	pz_free(scratch);
+	bench_print_uniformity("forward", nphot, r.nx, r.ny, msum, mvar);
 	pz_free(msum);
 	pz_free(mvar);
 	pz_free(rv);

@@ -49,3 +49,18 @@ double bench_receiver_efficiency(const struct pz_receiver_result *r)
 	free(e);
 	return m;
 }
+
+void bench_print_uniformity(const char *label, double nphot, int nx, int ny, double *sum,
+                            double *sum2)
+{
+	for (int b = 0; b < nx * ny; b++) {
+		sum[b] /= nphot;
+		sum2[b] = sqrt(sum2[b]) / nphot;
+	}
+	struct pz_receiver_result mr = { .nx = nx, .ny = ny, .value = sum, .err = sum2 };
+	struct pz_uniformity u;
+	pz_receiver_uniformity(&mr, &u);
+	printf("uniformity of the top face (%s, %.0f photons): mean %.5g +- %.2g cd/m^2, "
+	       "min/max %.4f +- %.4f, 9-point %.4f +- %.4f, median bin error %.1f%%\n", label, nphot,
+	       u.mean, u.mean_err, u.minmax, u.minmax_err, u.nine, u.nine_err, 100.0 * u.rel_err_median);
+}

@@ -14,5 +14,10 @@ double bench_loadavg(void);
 /* The median over a receiver's bins of 1 / (rel. error^2 x time), a bin
  * without an estimate counting 0: the efficiency at equal error. */
 double bench_receiver_efficiency(const struct pz_receiver_result *r);
+/* From the sums of nphot photons' bin values (sum) and squares (sum2, both
+ * per bin, nx x ny, turned into the mean and its error in place), print the
+ * top face's uniformity as the light-guide benches report it. */
+void bench_print_uniformity(const char *label, double nphot, int nx, int ny, double *sum,
+                            double *sum2);
 
 #endif

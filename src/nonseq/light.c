@@ -477,6 +477,21 @@ int pz_light_sample_li(const struct pz_light *l, const double point[3], double w
 	return out->li > 0.0 ? 0 : -1;
 }
 
+double pz_light_delta_illuminance(const struct pz_light *l, const double point[3], double dir[3])
+{
+	if (l->kind == PZ_LIGHT_RECT || l->kind == PZ_LIGHT_MESH)
+		return 0.0;
+	double d[3] = { l->pos[0] - point[0], l->pos[1] - point[1], l->pos[2] - point[2] };
+	double d2 = pz_dot3(d, d), dist = sqrt(d2);
+	if (!(dist > 0.0))
+		return 0.0;
+	double back[3] = { -d[0] / dist, -d[1] / dist, -d[2] / dist };
+	if (dir)
+		for (int k = 0; k < 3; k++)
+			dir[k] = -back[k];
+	return delta_intensity(l, back) / (d2 * MM2);
+}
+
 double pz_light_pdf_li(const struct pz_light *l, const double point[3], const double y[3],
                        size_t face)
 {

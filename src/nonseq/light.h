@@ -137,6 +137,11 @@ struct pz_light_li {
 int pz_light_sample_li(const struct pz_light *l, const double point[3], double wave_um,
                        const double u[2], struct pz_light_li *out);
 
+/* A delta light's luminous illuminance (lx) at point on a face turned to it,
+ * I_v(toward point) / d^2, and the unit direction from point to the light in
+ * dir (may be NULL); 0 for area lights and at the light's own position. */
+double pz_light_delta_illuminance(const struct pz_light *l, const double point[3], double dir[3]);
+
 /* Density (sr^-1 at point) with which pz_light_sample_li would pick the light
  * point y (mm), for MIS with a BSDF-sampled ray from point that hit the light
  * at y; face is the triangle index for a mesh light (ignored otherwise: the

@@ -678,8 +678,15 @@ void pz_path_trace_camera(const struct pz_world *w, const double o[3], const dou
 			pz_path_indices(w, &h, wave_um, &n1, &n2);
 			/* Next-event estimation (the non-delta part of the material) */
 			if (!material_is_delta(m) && w->n_light > 0) {
-				double ps;
-				int l = pz_world_pick_light(w, first_u(uf, PZ_UF_LIGHT, rng), &ps);
+				double ps, ul = first_u(uf, PZ_UF_LIGHT, rng);
+				/* a scene face weighs the lamps by what they give it; a device
+				 * face sees no delta light (below) and keeps the flux pick */
+				double na[3];
+				for (int k = 0; k < 3; k++)
+					na[k] = pz_dot3(b.d, h.n) < 0.0 ? h.n[k] : -h.n[k];
+				bool sided = !(m->kind == PZ_MAT_LAMBERT && m->t > 0.0);
+				int l = dev ? pz_world_pick_light(w, ul, &ps)
+				            : pz_world_pick_light_at(w, h.p, sided ? na : NULL, ul, &ps);
 				double u[2] = { first_u(uf, PZ_UF_POINT, rng), first_u(uf, PZ_UF_POINT + 1, rng) };
 				struct pz_light_li s;
 				if (l >= 0 && pz_light_sample_li(&w->light[l], h.p, wave_um, u, &s) == 0 &&

@@ -556,6 +556,49 @@ double pz_world_light_prob(const struct pz_world *w, int i)
 	return w->light_cdf[i] - (i > 0 ? w->light_cdf[i - 1] : 0.0);
 }
 
+/* Lights up to which pz_world_pick_light_at weighs every delta light at the
+ * point (beyond: the flux pick). */
+#define PICK_AT_MAX 64
+
+int pz_world_pick_light_at(const struct pz_world *w, const double x[3], const double n[3],
+                           double u, double *prob)
+{
+	if (w->n_light == 0 || w->n_light > PICK_AT_MAX)
+		return pz_world_pick_light(w, u, prob);
+	double e[PICK_AT_MAX], E = 0.0, D = 0.0;
+	/* the weight is each lamp's exact share of the unoccluded illuminance, so it
+	 * is zero only where the lamp gives the face nothing (behind it, outside
+	 * its beam): no defensive share is needed */
+	for (int i = 0; i < w->n_light; i++) {
+		double dir[3];
+		e[i] = pz_light_delta_illuminance(&w->light[i], x, dir);
+		if (e[i] > 0.0 && n)
+			e[i] *= fmax(pz_dot3(n, dir), 0.0);
+		const struct pz_light *L = &w->light[i];
+		if (L->kind != PZ_LIGHT_RECT && L->kind != PZ_LIGHT_MESH)
+			D += pz_world_light_prob(w, i);
+		E += e[i];
+	}
+	if (!(E > 0.0))
+		return pz_world_pick_light(w, u, prob);
+	double c = 0.0, p = 0.0;
+	int last = -1;
+	for (int i = 0; i < w->n_light; i++) {
+		const struct pz_light *L = &w->light[i];
+		double pf = pz_world_light_prob(w, i);
+		double pi = L->kind == PZ_LIGHT_RECT || L->kind == PZ_LIGHT_MESH ? pf : D * e[i] / E;
+		if (!(pi > 0.0))
+			continue;
+		last = i;
+		p = pi;
+		c += pi;
+		if (u < c)
+			break;
+	}
+	*prob = p;
+	return last;
+}
+
 void pz_world_to_world(const struct pz_world *w, const double p[3], const double d[3],
                        double wp[3], double wd[3])
 {

@@ -222,5 +222,13 @@ void pz_world_medium_report(const struct pz_world *w, int k, char *buf, size_t n
 /* Pick a light for u in [0,1): its index and selection probability. -1 when none. */
 int pz_world_pick_light(const struct pz_world *w, double u, double *prob);
 double pz_world_light_prob(const struct pz_world *w, int light);
+/* Pick a light for the surface point x, whose face turned to the arriving ray
+ * has the normal n (NULL when it also transmits): the area lights keep their
+ * flux probability (pz_world_light_prob, which the MIS of an emitter hit by a
+ * BSDF ray uses); the delta lights share theirs in proportion to their
+ * unoccluded illuminance at x (the cosine at n included). In a room of six lamps the flux pick spends most shadow rays on lamps
+ * far away or aimed elsewhere. Its index and probability, -1 when none. */
+int pz_world_pick_light_at(const struct pz_world *w, const double x[3], const double n[3],
+                           double u, double *prob);
 
 #endif

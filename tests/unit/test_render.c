@@ -607,15 +607,99 @@ Test(render, sensor_crop_window)
 }
 
 /*
-** The light choice of the first scene vertex is stratified over a pixel's
-** samples (render.c light_choice): a Lambertian wall lit by two point lamps
-** of equal flux, one 8.5 times the other's illuminance, seen through the
-** ideal lens at f/16 with direct light only. A random choice would leave
-** each pixel a relative error of about |E1 - E2| / (E1 + E2) / sqrt(spp),
-** 0.28 at 8 spp; stratified, the 8 samples take each lamp 4 times and every
-** pixel is the closed form E = rho (E1 + E2) cos^4 / (4 N_w^2) (averaged over
-** the pixel) to within the pixel footprint's sampling. The lamps' spectrum is the wavelength
-** sampling density over ybar, so no sample carries spectral noise.
+** pz_world_pick_light_at on a face z = 0 (normal +z) at the origin: a lamp
+** above (100 cd at 2 m: 25 lx), a second one (800 cd at 2 m, 60 deg off the
+** normal: 100 lx), one below the face (100 cd at 1 m), a spot above aimed away, and an area
+** light. The area light keeps its flux share; the delta lights share theirs
+** as 25 : 100 : 0 : 0; through a transmitting face (n NULL) the lamp below
+** counts at normal incidence; the probabilities sum to 1.
+*/
+static int add_point(struct pz_world *w, enum pz_light_kind kind, const double p[3], double cd)
+{
+	struct pz_light l;
+	pz_light_init(&l, kind, "lamp");
+	memcpy(l.pos, p, sizeof l.pos);
+	l.unit = PZ_LIGHT_CANDELA;
+	l.value = cd;
+	if (kind == PZ_LIGHT_SPOT) {
+		const double ax[3] = { 0, 0, 1 }, rx[3] = { 1, 0, 0 };
+		cr_assert_eq(pz_light_set_frame(&l, ax, rx), 0);
+		l.cos_inner = cos(10 * M_PI / 180);
+		l.cos_outer = cos(20 * M_PI / 180);
+	}
+	pz_spectrum_init(&l.spectrum, PZ_SPECTRUM_E);
+	return pz_world_add_light(w, &l, NULL);
+}
+
+Test(render, light_pick_by_illuminance)
+{
+	struct pz_world w;
+	cr_assert_eq(pz_world_init(&w, NULL), 0);
+	struct pz_material m;
+	pz_material_init_lambert(&m, "white", 0.5, 0.0);
+	int mat = pz_world_add_material(&w, &m);
+	const double v[12] = { -5000, -5000, 0, 5000, -5000, 0, 5000, 5000, 0, -5000, 5000, 0 };
+	const unsigned t[6] = { 0, 1, 2, 0, 2, 3 };
+	cr_assert_geq(pz_world_add_mesh(&w, "floor", v, 4, t, 2, mat, -1), 0);
+	double s60 = sin(M_PI / 3), c60 = cos(M_PI / 3);
+	const double above[3] = { 0, 0, 2000 }, slant[3] = { 2000 * s60, 0, 2000 * c60 };
+	const double below[3] = { 0, 0, -1000 }, spot[3] = { 0, 300, 2000 };
+	cr_assert_eq(add_point(&w, PZ_LIGHT_POINT, above, 100.0), 0);
+	cr_assert_eq(add_point(&w, PZ_LIGHT_POINT, slant, 800.0), 1);
+	cr_assert_eq(add_point(&w, PZ_LIGHT_POINT, below, 100.0), 2);
+	cr_assert_eq(add_point(&w, PZ_LIGHT_SPOT, spot, 1000.0), 3);
+	struct pz_light a;
+	pz_light_init(&a, PZ_LIGHT_RECT, "panel");
+	a.pos[2] = 3000.0;
+	const double ax[3] = { 0, 0, -1 }, rx[3] = { 1, 0, 0 };
+	cr_assert_eq(pz_light_set_frame(&a, ax, rx), 0);
+	a.width_mm = a.height_mm = 500.0;
+	a.unit = PZ_LIGHT_NITS;
+	a.value = 1000.0;
+	pz_spectrum_init(&a.spectrum, PZ_SPECTRUM_E);
+	cr_assert_eq(pz_world_add_light(&w, &a, NULL), 4);
+	cr_assert_eq(pz_world_commit(&w, NULL), 0);
+	const double x[3] = { 0, 0, 0 }, n[3] = { 0, 0, 1 };
+	double e[4] = { 100.0 / 4.0, 800.0 * c60 / 4.0, 0.0, 0.0 };
+	double D = 0.0;
+	for (int i = 0; i < 4; i++)
+		D += pz_world_light_prob(&w, i);
+	for (int pass = 0; pass < 2; pass++) {
+		const double *nn = pass ? NULL : n;
+		if (pass)
+			e[1] = 800.0 / 4.0, e[2] = 100.0 / 1.0;
+		double E = e[0] + e[1] + e[2] + e[3], seen[5] = { 0 }, sum = 0.0;
+		enum { K = 20000 };
+		for (int k = 0; k < K; k++) {
+			double p;
+			int l = pz_world_pick_light_at(&w, x, nn, (k + 0.5) / K, &p);
+			cr_assert(l >= 0 && l < 5);
+			double want = l == 4 ? pz_world_light_prob(&w, 4) : D * e[l] / E;
+			cr_assert_float_eq(p, want, 1e-12, "light %d: %.15g, want %.15g", l, p, want);
+			if (seen[l] == 0.0) {
+				seen[l] = p;
+				sum += p;
+			}
+		}
+		cr_assert_float_eq(sum, 1.0, 1e-12);
+		cr_assert_eq(seen[3], 0.0, "the spot aimed away is never picked");
+		cr_assert_eq(seen[2] > 0.0, pass == 1, "the lamp below: %g", seen[2]);
+	}
+	pz_world_release(&w);
+}
+
+/*
+** The light choice at a scene face (pz_world_pick_light_at): a Lambertian
+** wall lit by two point lamps of equal flux, one 8.5 times the other's
+** illuminance, seen through the ideal lens at f/16 with direct light only.
+** A pick by flux would leave each pixel a relative error of about
+** |E1 - E2| / (E1 + E2) / sqrt(spp), 0.28 at 8 spp, unless stratified over
+** the pixel's samples (render.c); picked in proportion to each lamp's
+** illuminance at the point, every sample is rho (E1 + E2) / pi there, and
+** every pixel is the closed form E = rho (E1 + E2) cos^4 / (4 N_w^2)
+** (averaged over the pixel) to within the pixel footprint's sampling. The
+** lamps' spectrum is the wavelength sampling density over ybar (wherever
+** ybar > 0), so no sample carries spectral noise.
 */
 static double sw_w[471], sw_v[471];
 
@@ -642,7 +726,7 @@ Test(render, stratified_light_choice)
 	for (int i = 0; i < 471; i++) {
 		sw_w[i] = 0.360 + 0.001 * i;
 		double y = pz_cie_y(sw_w[i]);
-		sw_v[i] = y > 1e-3 ? pz_spectrum_wave_pdf(sw_w[i]) / y : 0.0;
+		sw_v[i] = y > 0.0 ? pz_spectrum_wave_pdf(sw_w[i]) / y : 0.0;
 	}
 	const double pa[3] = { 0, 400, -800 }, pb[3] = { 0, -1200, -200 };
 	const double *pos[2] = { pa, pb };
@@ -688,12 +772,12 @@ Test(render, stratified_light_choice)
 			ss += (e / ref - 1.0) * (e / ref - 1.0) / 16.0;
 		}
 	double rms = sqrt(ss);
-	cr_log_info("stratified light choice: pixels off by %.4f RMS, %.4f at worst (a random "
-	            "choice: about %.2f RMS)", rms, worst, (e1 - e2) / (e1 + e2) / sqrt(8.0));
+	cr_log_info("light choice by illuminance: pixels off by %.4f RMS, %.4f at worst (a random "
+	            "choice by flux: about %.2f RMS)", rms, worst, (e1 - e2) / (e1 + e2) / sqrt(8.0));
 	/* what is left: the pixel footprint (the near lamp's illuminance changes
-	 * by 6% across it) sampled by the 4 samples that chose each lamp, and the
-	 * f/16 small-aperture term 1 / (4 N^2) = 0.1% */
-	cr_assert(rms < 0.025 && worst < 0.05, "pixels off the closed form by %.4f RMS, %.4f at worst",
+	 * by 6% across it) sampled by 8 samples, and the f/16 small-aperture term
+	 * 1 / (4 N^2) = 0.1% (measured: 0.4% RMS, 0.6% at worst) */
+	cr_assert(rms < 0.01 && worst < 0.015, "pixels off the closed form by %.4f RMS, %.4f at worst",
 	          rms, worst);
 	pz_render_result_release(&r);
 	pz_world_release(&w);
@@ -737,7 +821,7 @@ static void floor_under_square(bool random_first, uint64_t seed, uint64_t spp, d
 	for (int i = 0; i < 471; i++) {
 		sw_w[i] = 0.360 + 0.001 * i;
 		double y = pz_cie_y(sw_w[i]);
-		sw_v[i] = y > 1e-3 ? pz_spectrum_wave_pdf(sw_w[i]) / y : 0.0;
+		sw_v[i] = y > 0.0 ? pz_spectrum_wave_pdf(sw_w[i]) / y : 0.0;
 	}
 	struct pz_light l;
 	pz_light_init(&l, PZ_LIGHT_RECT, "lamp");

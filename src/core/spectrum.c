@@ -757,9 +757,16 @@ static pthread_once_t wave_once = PTHREAD_ONCE_INIT;
 
 static void wave_table_init(void)
 {
-	double g[CIE_N], gmax = 0.0;
+	/* half xbar + ybar + zbar, half ybar, each normalised, plus a floor */
+	double g[CIE_N], sg = 0.0, sy = 0.0;
 	for (int i = 0; i < CIE_N; i++) {
-		g[i] = cie_xyz[i][0] + cie_xyz[i][1] + cie_xyz[i][2];
+		sg += cie_xyz[i][0] + cie_xyz[i][1] + cie_xyz[i][2];
+		sy += cie_xyz[i][1];
+	}
+	double gmax = 0.0;
+	for (int i = 0; i < CIE_N; i++) {
+		g[i] = 0.5 * (cie_xyz[i][0] + cie_xyz[i][1] + cie_xyz[i][2]) / sg +
+		       0.5 * cie_xyz[i][1] / sy;
 		if (g[i] > gmax)
 			gmax = g[i];
 	}

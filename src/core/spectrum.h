@@ -73,9 +73,13 @@ double pz_srgb_encode(double linear);
 
 /*
 ** Wavelength sampling over 360-830 nm. The density is piecewise constant on
-** the 1 nm grid, proportional to xbar + ybar + zbar (the sensor's response,
-** so an XYZ estimate has bounded weights) plus a floor of 1% of its peak (so
-** every wavelength of the range has a nonzero pdf). u in [0, 1).
+** the 1 nm grid: half xbar + ybar + zbar and half ybar, each normalised, plus
+** a floor of 1% of the peak (so every wavelength of the range has a nonzero
+** pdf). The ybar half is for the illuminance (lux), petzval's main figure:
+** for a flat spectrum one sample's relative variance of Y is 0.22 (0.69 with
+** xbar + ybar + zbar alone; under illuminant A 0.27 against 0.62), while the
+** xbar + ybar + zbar half keeps the X and Z weights bounded (flat spectrum:
+** X 0.46 against 0.49, Z 3.2 against 1.4). u in [0, 1).
 ** Returns the wavelength (um); *pdf_per_um its density (1/um).
 */
 double pz_spectrum_sample_wave(double u, double *pdf_per_um);

@@ -147,6 +147,35 @@ Test(spectrum, wave_sampler)
 	cr_assert_float_eq(pz_spectrum_sample_wave(nextafter(1.0, 0.0), &pdf), 0.830, 1e-9);
 }
 
+/* What the sampler is for (spectrum.h): one sample's relative variance of
+ * X, Y and Z, E[(f cmf / pdf)^2] / (integral f cmf)^2 - 1, by quadrature on
+ * 0.1 nm for a flat spectrum and for illuminant A. The ybar half of the
+ * density is what brings Y down from 0.69 (xbar + ybar + zbar alone: 0.687,
+ * 0.618 under A, computed with the same table). */
+Test(spectrum, wave_sampler_variance)
+{
+	struct pz_spectrum flat, a;
+	pz_spectrum_init(&flat, PZ_SPECTRUM_E);
+	pz_spectrum_init(&a, PZ_SPECTRUM_A);
+	const struct pz_spectrum *sp[2] = { &flat, &a };
+	const double want[2][3] = { { 0.464, 0.222, 3.221 }, { 1.015, 0.266, 2.889 } };
+	for (int k = 0; k < 2; k++) {
+		double i1[3] = { 0 }, i2[3] = { 0 }, dw = 1e-4;
+		for (double w = 0.360 + 0.5 * dw; w < 0.830; w += dw) {
+			double xyz[3], p = pz_spectrum_wave_pdf(w), f = pz_spectrum_eval(sp[k], w);
+			pz_cie_xyz(w, xyz);
+			for (int c = 0; c < 3; c++) {
+				i1[c] += f * xyz[c] * dw;
+				i2[c] += f * f * xyz[c] * xyz[c] / p * dw;
+			}
+		}
+		for (int c = 0; c < 3; c++) {
+			double v = i2[c] / (i1[c] * i1[c]) - 1.0;
+			cr_assert_float_eq(v, want[k][c], 0.01, "spectrum %d, %c: %.4f", k, "XYZ"[c], v);
+		}
+	}
+}
+
 /* The stratified set: n wavelengths, each from frac(u + k/n) with the pdf of
  * the single sampler; the per-path estimate of integral ybar is unbiased. */
 Test(spectrum, stratified_waves)

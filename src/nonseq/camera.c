@@ -323,6 +323,95 @@ static int bound_exit_pupil(struct pz_camera *c)
 	return any ? 0 : 1;
 }
 
+/*
+** The rows of each band's box (camera.h): NC ray columns on each of the
+** PZ_CAMERA_ROWS + 1 lines between the rows, traced as the box was (the band's
+** ends and middle, three wavelengths); a row's span runs from the leftmost to
+** the rightmost ray through on either of its two lines, grown by a column on
+** each side. A row whose lines see no ray takes a neighbour's span (a sliver
+** of the pupil between two lines). The rest of the box, a third of it at the
+** field's edge where the pupil is a cat's eye, is no longer sampled.
+*/
+static int narrow_bands(struct pz_camera *c)
+{
+	enum { NC = 64, NL = PZ_CAMERA_ROWS + 1 };
+	double u = c->unit_mm;
+	size_t n = (size_t)NC * NL;
+	struct pz_ray_batch b;
+	if (pz_ray_batch_init(&b, n))
+		return -1;
+	double *sx = pz_malloc(n * sizeof *sx), *sy = pz_calloc(n, sizeof *sy);
+	double *qx = pz_malloc(n * sizeof *qx), *qy = pz_malloc(n * sizeof *qy);
+	bool *pass = pz_malloc(n * sizeof *pass);
+	if (!sx || !sy || !qx || !qy || !pass) {
+		pz_free(sx); pz_free(sy); pz_free(qx); pz_free(qy); pz_free(pass);
+		pz_ray_batch_release(&b);
+		return -1;
+	}
+	int waves[3] = { 0, c->n_waves / 2, c->n_waves - 1 };
+	for (int k = 0; k < PZ_CAMERA_BANDS; k++) {
+		const double *bx = c->band[k];
+		double cw = (bx[1] - bx[0]) / NC, h = (bx[3] - bx[2]) / PZ_CAMERA_ROWS;
+		double lo[NL], hi[NL];
+		for (int l = 0; l < NL; l++) {
+			lo[l] = INFINITY;
+			hi[l] = -INFINITY;
+		}
+		for (int l = 0; l < NL; l++)
+			for (int i = 0; i < NC; i++) {
+				qx[l * NC + i] = (bx[0] + (i + 0.5) * cw) / u;
+				qy[l * NC + i] = (bx[2] + l * h) / u;
+			}
+		for (int e = 0; e < 3 && cw > 0.0; e++) {
+			double r = c->sensor_half_diag / u * (k + 0.5 * e) / PZ_CAMERA_BANDS;
+			for (size_t i = 0; i < n; i++)
+				sx[i] = r;
+			for (int w = 0; w < 3; w++) {
+				trace_back(c, n, sx, sy, qx, qy, waves[w], &b, pass);
+				for (int l = 0; l < NL; l++)
+					for (int i = 0; i < NC; i++)
+						if (pass[l * NC + i]) {
+							lo[l] = fmin(lo[l], qx[l * NC + i] * u);
+							hi[l] = fmax(hi[l], qx[l * NC + i] * u);
+						}
+			}
+		}
+		double (*row)[2] = c->row[k];
+		for (int j = 0; j < PZ_CAMERA_ROWS; j++) {
+			double a = fmin(lo[j], lo[j + 1]), z = fmax(hi[j], hi[j + 1]);
+			row[j][0] = row[j][1] = 0.0;
+			if (a <= z) {
+				row[j][0] = fmax(bx[0], a - cw);
+				row[j][1] = fmin(bx[1], z + cw);
+			}
+		}
+		/* the slivers: an empty row next to a full one takes its span */
+		double tmp[PZ_CAMERA_ROWS][2];
+		memcpy(tmp, row, sizeof tmp);
+		for (int j = 0; j < PZ_CAMERA_ROWS; j++) {
+			if (tmp[j][1] > tmp[j][0])
+				continue;
+			for (int q = j - 1; q <= j + 1; q += 2)
+				if (q >= 0 && q < PZ_CAMERA_ROWS && tmp[q][1] > tmp[q][0]) {
+					row[j][0] = row[j][1] > row[j][0] ? fmin(row[j][0], tmp[q][0]) : tmp[q][0];
+					row[j][1] = fmax(row[j][1], tmp[q][1]);
+				}
+		}
+		double sum = 0.0;
+		c->row_cdf[k][0] = 0.0;
+		for (int j = 0; j < PZ_CAMERA_ROWS; j++) {
+			sum += (row[j][1] - row[j][0]) * h;
+			c->row_cdf[k][j + 1] = sum;
+		}
+		c->band_area[k] = sum;
+		for (int j = 1; j <= PZ_CAMERA_ROWS; j++)
+			c->row_cdf[k][j] = sum > 0.0 ? c->row_cdf[k][j] / sum : 0.0;
+	}
+	pz_free(sx); pz_free(sy); pz_free(qx); pz_free(qy); pz_free(pass);
+	pz_ray_batch_release(&b);
+	return 0;
+}
+
 int pz_camera_init_lens(struct pz_camera *c, enum pz_model model, const struct pz_lens *lens,
                         const double *waves_um, int n_waves, double sensor_half_diag,
                         struct pz_diag_list *dl)
@@ -391,6 +480,8 @@ int pz_camera_init_lens(struct pz_camera *c, enum pz_model model, const struct p
 		return PZ_ERR_SURFACE;
 	}
 	int st = bound_exit_pupil(c);
+	if (st == 0 && narrow_bands(c))
+		st = -1;
 	if (st) {
 		if (st < 0)
 			pz_diag_add(dl, PZ_ERROR, PZ_ERR_NOMEM, file, 0, 0, "no memory for the pupil bound");
@@ -433,9 +524,23 @@ static void rear_sample(const struct pz_camera *c, double x, double y, const dou
 	int k = (int)(r / c->sensor_half_diag * PZ_CAMERA_BANDS);
 	if (k >= PZ_CAMERA_BANDS)
 		k = PZ_CAMERA_BANDS - 1;
-	const double *bx = c->band[k];
-	double a = bx[0] + u[0] * (bx[1] - bx[0]), b = bx[2] + u[1] * (bx[3] - bx[2]);
-	*area = (bx[1] - bx[0]) * (bx[3] - bx[2]);
+	/* the row by u[1] over the rows' areas, the point uniform in it: a
+	 * monotone map of u, so stratified numbers stay stratified */
+	const double *bx = c->band[k], *cdf = c->row_cdf[k];
+	*area = c->band_area[k];
+	int lo = 0, hi = PZ_CAMERA_ROWS;    /* cdf[lo] <= u[1] < cdf[hi] */
+	while (hi - lo > 1) {
+		int mid = (lo + hi) / 2;
+		if (cdf[mid] <= u[1])
+			lo = mid;
+		else
+			hi = mid;
+	}
+	double f = cdf[lo + 1] > cdf[lo] ? (u[1] - cdf[lo]) / (cdf[lo + 1] - cdf[lo]) : 0.5;
+	f = fmin(fmax(f, 0.0), 1.0);
+	double h = (bx[3] - bx[2]) / PZ_CAMERA_ROWS;
+	double a = c->row[k][lo][0] + u[0] * (c->row[k][lo][1] - c->row[k][lo][0]);
+	double b = bx[2] + (lo + f) * h;
 	double cphi = r > 0.0 ? x / r : 1.0, sphi = r > 0.0 ? y / r : 0.0;
 	q[0] = cphi * a - sphi * b;
 	q[1] = sphi * a + cphi * b;

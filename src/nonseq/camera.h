@@ -29,9 +29,11 @@
 ** - LENS: the real lens traced sequentially backward along its ray path
 **   (src/seq/trace.h); a ray that leaves the path (misses, is blocked, TIR)
 **   is killed. Sampled region: a per-field-band bound of the exit pupil on
-**   the rear vertex plane, found by tracing a grid of rays (pbrt-v4's
-**   RealisticCamera::BoundExitPupil), rotated to the azimuth of the sensor
-**   point; or, for the benchmark baselines, a disc on that plane: the whole
+**   the rear vertex plane, found by tracing a grid of rays (a box, as
+**   pbrt-v4's RealisticCamera::BoundExitPupil, then cut into rows, each
+**   narrowed to the span its traced rays pass within, plus a column: the
+**   vignetted pupil's shape, not its box), rotated to the azimuth of the
+**   sensor point; or, for the benchmark baselines, a disc on that plane: the whole
 **   rear opening of the device (REAR: its housing radius, 1.2 times the
 **   largest clear semi-diameter, the device's default housing) or the whole
 **   rear surface (REAR_SURFACE: its mechanical radius, the largest clear
@@ -79,6 +81,7 @@ void pz_ideal_lens_thin(struct pz_ideal_lens *il, double f_mm, double fno);
 enum pz_lens_sampling { PZ_SAMPLE_PUPIL = 0, PZ_SAMPLE_REAR, PZ_SAMPLE_REAR_SURFACE };
 
 #define PZ_CAMERA_BANDS 64
+#define PZ_CAMERA_ROWS 32
 
 struct pz_camera {
 	enum pz_model model;
@@ -100,9 +103,15 @@ struct pz_camera {
 	double rear_mech_r;           /* the rear surface's mechanical radius (REAR_SURFACE), mm */
 	double front_z, front_r;      /* surface 1's vertex plane and aperture radius, mm */
 	enum pz_lens_sampling sampling;
-	/* exit-pupil bounds on the rear plane per radial band of the sensor:
-	 * box [x0, x1] x [y0, y1] in the frame where the sensor point lies on +x */
+	/* exit-pupil bounds on the rear plane per radial band of the sensor, in
+	 * the frame where the sensor point lies on +x: the box [x0, x1] x
+	 * [y0, y1], cut into PZ_CAMERA_ROWS rows of equal height, each with the
+	 * span [a, b] its rays pass within (a = b: none), row_cdf their area
+	 * fractions (row_cdf[k][0] = 0) and band_area the rows' area (mm^2) */
 	double band[PZ_CAMERA_BANDS][4];
+	double row[PZ_CAMERA_BANDS][PZ_CAMERA_ROWS][2];
+	double row_cdf[PZ_CAMERA_BANDS][PZ_CAMERA_ROWS + 1];
+	double band_area[PZ_CAMERA_BANDS];
 	bool prepared;
 };
 

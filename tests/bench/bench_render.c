@@ -279,13 +279,13 @@ static void camera_probe(struct pz_world *w, enum pz_lens_sampling smp, int per_
 	size_t np = 0;
 	for (size_t q = 0; q < n; q++)
 		np += r[q].weight > 0.0;
-	/* sampled area: the rear disc, or the mean pupil-bound box */
+	/* sampled area: the rear disc, or the mean pupil bound */
 	if (smp == PZ_SAMPLE_PUPIL) {
 		for (size_t q = 0; q < n; q += (size_t)per_pixel) {
 			double rr = hypot(x[q], y[q]);
 			int kb = (int)(rr / c.sensor_half_diag * PZ_CAMERA_BANDS);
 			kb = kb >= PZ_CAMERA_BANDS ? PZ_CAMERA_BANDS - 1 : kb;
-			a_sum += (c.band[kb][1] - c.band[kb][0]) * (c.band[kb][3] - c.band[kb][2]);
+			a_sum += c.band_area[kb];
 		}
 		*area = a_sum / (double)(n / (size_t)per_pixel);
 	} else {

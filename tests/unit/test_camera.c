@@ -17,6 +17,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "core/rng.h"
 #include "core/spectrum.h"
 #include "lens/glass.h"
 #include "lens/zmx.h"
@@ -451,4 +452,82 @@ Test(camera, plain_mc_matches_ray_path)
 	pz_world_release(&wd);
 	pz_mount_free(m);
 	done(L);
+}
+
+/*
+** The lens model's pupil bound (camera.c narrow_bands) must hold every ray
+** that gets through: a ray outside it is never sampled and its light is lost
+** (a bias, not noise). For the Zuiko 100 mm f/2.8 and the CODE V double Gauss,
+** sensor points at random radii and azimuths out to the bound's half
+** diagonal, at random wavelength nodes (32 across the spectrum), trace a
+** 128 x 128 grid over 1.5 times the rear aperture backward through the lens;
+** every ray through must lie in its band's row spans (rotated to the point's
+** azimuth). The rows must also be tight: rays through over the bound's area
+** is the sampled pass fraction, which the box alone held at 64% (Zuiko).
+*/
+static bool in_bound(const struct pz_camera *c, double x, double y, double qx, double qy)
+{
+	double r = hypot(x, y), cp = r > 0.0 ? x / r : 1.0, sp = r > 0.0 ? y / r : 0.0;
+	double a = cp * qx + sp * qy, b = -sp * qx + cp * qy;
+	int k = (int)(r / c->sensor_half_diag * PZ_CAMERA_BANDS);
+	k = k >= PZ_CAMERA_BANDS ? PZ_CAMERA_BANDS - 1 : k;
+	const double *bx = c->band[k];
+	double h = (bx[3] - bx[2]) / PZ_CAMERA_ROWS;
+	if (!(h > 0.0) || b < bx[2] || b >= bx[3])
+		return false;
+	int j = (int)((b - bx[2]) / h);
+	j = j >= PZ_CAMERA_ROWS ? PZ_CAMERA_ROWS - 1 : j;
+	return a >= c->row[k][j][0] && a <= c->row[k][j][1];
+}
+
+Test(camera, pupil_bound_holds_every_ray)
+{
+	const char *lens[2] = { "prescriptions/olympus_zuiko_100mm_f2.8.zmx",
+	                        "prescriptions/codev_double_gauss.zmx" };
+	const double hd[2] = { 21.6, 21.6 };
+	for (int m = 0; m < 2; m++) {
+		struct pz_lens *L = load(lens[m]);
+		enum { NW = 32, G = 128, NP = 48 };
+		struct pz_camera c;
+		cr_assert_eq(pz_camera_init_lens(&c, PZ_MODEL_LENS, L, node_waves(NW), NW, hd[m], NULL),
+		             PZ_OK);
+		struct pz_ray_batch b;
+		cr_assert_eq(pz_ray_batch_init(&b, (size_t)G * G), 0);
+		double u = c.unit_mm, R = 1.5 * c.rear_r, cell = 2.0 * R / G;
+		double zs = c.sensor_z / u, zr = c.rear_z / u;
+		size_t through = 0, outside = 0;
+		double area = 0.0;
+		for (int p = 0; p < NP; p++) {
+			double r = hd[m] * sqrt(pz_rng_uniform(11, 0, (uint64_t)p));
+			double phi = 2.0 * M_PI * pz_rng_uniform(11, 1, (uint64_t)p);
+			int wv = (int)(NW * pz_rng_uniform(11, 2, (uint64_t)p));
+			double x = r * cos(phi), y = r * sin(phi);
+			for (int j = 0; j < G; j++)
+				for (int i = 0; i < G; i++) {
+					double q[2] = { -R + (i + 0.5) * cell, -R + (j + 0.5) * cell };
+					double o[3] = { x / u, y / u, zs }, d[3] = { (q[0] - x) / u, (q[1] - y) / u, zr - zs };
+					pz_ray_batch_set(&b, (size_t)j * G + (size_t)i, o, d, wv);
+				}
+			b.count = (size_t)G * G;
+			struct pz_trace_opts o = { 1, true, false, false };
+			pz_trace_run(&c.sys, &c.back, &o, &b);
+			for (int j = 0; j < G; j++)
+				for (int i = 0; i < G; i++)
+					if (b.status[(size_t)j * G + (size_t)i] == PZ_RAY_OK) {
+						through++;
+						outside += !in_bound(&c, x, y, -R + (i + 0.5) * cell, -R + (j + 0.5) * cell);
+					}
+			int k = (int)(r / hd[m] * PZ_CAMERA_BANDS);
+			area += c.band_area[k >= PZ_CAMERA_BANDS ? PZ_CAMERA_BANDS - 1 : k];
+		}
+		double pass = (double)through * cell * cell / area;
+		cr_log_info("%s: %zu of %zu rays through outside the bound; sampled pass fraction %.3f",
+		            lens[m], outside, through, pass);
+		cr_assert_eq(outside, 0, "%s: %zu of %zu rays through lie outside the bound", lens[m],
+		             outside, through);
+		cr_assert(pass > 0.85 && pass <= 1.0, "%s: pass fraction %.3f", lens[m], pass);
+		pz_ray_batch_release(&b);
+		pz_camera_release(&c);
+		done(L);
+	}
 }

@@ -44,7 +44,13 @@
 ** every mode (render.h); FIRST=random makes them random but for the light
 ** choice, as before that stratification (the reference stays the cached one).
 **
-** Usage: build/bench-render [SCENE] [NX] [MAX_SPP] [RUNS] [REF_SPP] [FIRST]
+** Wavelengths: each sample carries the scene's render.wavelengths (4 in the
+** room and the wall), stratified over the spectrum; through a real lens each
+** has its own camera ray and path (render.c), so a sample costs that many
+** paths in every mode. WAVES overrides it (1: a single wavelength per path,
+** whose spectral noise is the same in every mode).
+**
+** Usage: build/bench-render [SCENE] [NX] [MAX_SPP] [RUNS] [REF_SPP] [FIRST] [WAVES]
 */
 #include <math.h>
 #include <stdio.h>
@@ -336,7 +342,8 @@ int main(int argc, char **argv)
 	}
 	s->sensor.ny = (int)lround(nx * s->sensor.height_mm / s->sensor.width_mm);
 	s->sensor.nx = nx;
-	s->render.wavelengths = 1;
+	if (argc > 7 && atoi(argv[7]) > 0)
+		s->render.wavelengths = atoi(argv[7]);
 	struct pz_lens *L;
 	struct pz_glass_library *g = pz_glass_library_new();
 	if (!s->camera.zmx_path || pz_zmx_read_file(s->camera.zmx_path, NULL, &L, &dl) ||
@@ -379,10 +386,10 @@ int main(int argc, char **argv)
 	size_t np = (size_t)wl.sensor.nx * (size_t)wl.sensor.ny;
 	double l0;
 	l0 = bench_loadavg();
-	printf("speed against error, %s, %dx%d pixels, one wavelength per path, 2 threads, "
+	printf("speed against error, %s, %dx%d pixels, %d wavelengths per sample, 2 threads, "
 	       "%d runs per point (seeds 1..%d), first scene vertex %s, load average %.2f at the "
 	       "start\n",
-	       path, wl.sensor.nx, wl.sensor.ny, runs, runs,
+	       path, wl.sensor.nx, wl.sensor.ny, s->render.wavelengths, runs, runs,
 	       random_first ? "random (but the light choice)" : "stratified", l0);
 
 	/* the camera alone */

@@ -88,6 +88,8 @@ void pz_light_release(struct pz_light *l)
 		return;
 	pz_free(l->tri_cdf);
 	l->tri_cdf = NULL;
+	pz_free(l->pick_cd);
+	l->pick_cd = NULL;
 }
 
 /* Triangle k of a mesh light: vertices and the unnormalised winding normal. */
@@ -104,6 +106,93 @@ static void tri_get(const struct pz_light *l, size_t k, const double **v0, const
 		e2[c] = t[6 + c] - t[c];
 	}
 	cross3(e1, e2, nrm);
+}
+
+/* The octahedral map of light.h: the unit direction d to (u, v) in [0, 1]^2,
+ * and back (the direction of (u, v), unit). oct_decode(oct_encode(d)) = d. */
+static void oct_encode(const double d[3], double *u, double *v)
+{
+	double s = fabs(d[0]) + fabs(d[1]) + fabs(d[2]);
+	double px = d[0] / s, py = d[1] / s;
+	if (d[2] < 0.0) {
+		double fx = (1.0 - fabs(py)) * (px < 0.0 ? -1.0 : 1.0);
+		double fy = (1.0 - fabs(px)) * (py < 0.0 ? -1.0 : 1.0);
+		px = fx;
+		py = fy;
+	}
+	*u = 0.5 * (px + 1.0);
+	*v = 0.5 * (py + 1.0);
+}
+
+static void oct_decode(double u, double v, double d[3])
+{
+	double x = 2.0 * u - 1.0, y = 2.0 * v - 1.0, z = 1.0 - fabs(x) - fabs(y);
+	if (z < 0.0) {
+		double fx = (1.0 - fabs(y)) * (x < 0.0 ? -1.0 : 1.0);
+		double fy = (1.0 - fabs(x)) * (y < 0.0 ? -1.0 : 1.0);
+		x = fx;
+		y = fy;
+	}
+	double n = sqrt(x * x + y * y + z * z);
+	d[0] = x / n;
+	d[1] = y / n;
+	d[2] = z / n;
+}
+
+/* The gonio pick table (light.h): the distribution on the (N SUB + 1)^2
+ * lattice of the square, each cell the largest of its (SUB + 1)^2 lattice
+ * points, then the floor. 0, or -1 out of memory. */
+static int build_pick_table(struct pz_light *l)
+{
+	enum { N = PZ_LIGHT_PICK_N, S = PZ_LIGHT_PICK_SUB, M = N * S + 1 };
+	const struct pz_light_gonio *g = &l->gonio;
+	double *lat = pz_malloc((size_t)M * M * sizeof *lat);
+	l->pick_cd = pz_malloc((size_t)N * N * sizeof *l->pick_cd);
+	if (!lat || !l->pick_cd) {
+		pz_free(lat);
+		pz_free(l->pick_cd);
+		l->pick_cd = NULL;
+		return -1;
+	}
+	for (int j = 0; j < M; j++)
+		for (int i = 0; i < M; i++) {
+			double d[3];
+			oct_decode((double)i / (M - 1), (double)j / (M - 1), d);
+			double c = g->intensity(g->ctx, d);
+			lat[(size_t)j * M + i] = c > 0.0 ? c : 0.0;   /* NaN and negatives to 0 */
+		}
+	double peak = g->peak_cd > 0.0 ? g->peak_cd : 0.0;
+	for (int cj = 0; cj < N; cj++)
+		for (int ci = 0; ci < N; ci++) {
+			double m = 0.0;
+			for (int j = cj * S; j <= cj * S + S; j++)
+				for (int i = ci * S; i <= ci * S + S; i++)
+					m = fmax(m, lat[(size_t)j * M + i]);
+			l->pick_cd[cj * N + ci] = m;
+			peak = fmax(peak, m);
+		}
+	pz_free(lat);
+	/* a lamp whose light all falls between the lattice points still has flux:
+	 * its mean intensity stands in for the peak */
+	if (!(peak > 0.0))
+		peak = g->flux_lm / (4.0 * M_PI);
+	double floor_cd = PZ_LIGHT_PICK_FLOOR * peak;
+	for (int k = 0; k < N * N; k++)
+		l->pick_cd[k] = fmax(l->pick_cd[k], floor_cd);
+	return 0;
+}
+
+/* The pick table's value (cd, before i_v) of the cell holding the local unit
+ * direction d. */
+static double pick_table_cd(const struct pz_light *l, const double d[3])
+{
+	enum { N = PZ_LIGHT_PICK_N };
+	double u, v;
+	oct_encode(d, &u, &v);
+	double a = u * N, b = v * N;   /* clamped as doubles: also catches NaN */
+	a = a >= 0.0 ? (a < N - 1 ? a : N - 1) : 0.0;
+	b = b >= 0.0 ? (b < N - 1 ? b : N - 1) : 0.0;
+	return l->pick_cd[(int)b * N + (int)a];
 }
 
 /* Smooth falloff of a spot in cos(theta): 1 inside the inner cone, 0 outside
@@ -129,6 +218,8 @@ int pz_light_prepare(struct pz_light *l, char *why, size_t n)
 #define FAIL(...) do { snprintf(why, n, __VA_ARGS__); return -1; } while (0)
 	pz_free(l->tri_cdf);
 	l->tri_cdf = NULL;
+	pz_free(l->pick_cd);
+	l->pick_cd = NULL;
 	if (!(l->value >= 0.0 && isfinite(l->value)))
 		FAIL("'%s': light value %g is not a non-negative number", nm, l->value);
 	double ybar = pz_spectrum_y_integral(&l->spectrum);
@@ -228,6 +319,8 @@ int pz_light_prepare(struct pz_light *l, char *why, size_t n)
 			FAIL("'%s': a measured distribution takes lumens, candela or its table", nm);
 		}
 		l->phi_v = l->i_v * g->flux_lm;
+		if (build_pick_table(l))
+			FAIL("'%s': out of memory", nm);
 		break;
 	}
 	default:
@@ -477,7 +570,7 @@ int pz_light_sample_li(const struct pz_light *l, const double point[3], double w
 	return out->li > 0.0 ? 0 : -1;
 }
 
-double pz_light_delta_illuminance(const struct pz_light *l, const double point[3], double dir[3])
+double pz_light_pick_weight(const struct pz_light *l, const double point[3], double dir[3])
 {
 	if (l->kind == PZ_LIGHT_RECT || l->kind == PZ_LIGHT_MESH)
 		return 0.0;
@@ -489,6 +582,11 @@ double pz_light_delta_illuminance(const struct pz_light *l, const double point[3
 	if (dir)
 		for (int k = 0; k < 3; k++)
 			dir[k] = -back[k];
+	if (l->kind == PZ_LIGHT_GONIO) {
+		double loc[3];
+		to_local(l, back, loc);
+		return l->i_v * pick_table_cd(l, loc) / (d2 * MM2);
+	}
 	return delta_intensity(l, back) / (d2 * MM2);
 }
 

@@ -93,7 +93,28 @@ struct pz_light {
 	double l_v;               /* area lights: luminance (cd/m^2) */
 	double area_mm2;          /* area lights: one face */
 	double *tri_cdf;          /* mesh: n_tri cumulative area fractions (owned) */
+	double *pick_cd;          /* gonio: PZ_LIGHT_PICK_N^2 upper estimates of the
+	                           * distribution's candelas (before i_v), one per cell of
+	                           * the octahedral map of local directions, row v, column
+	                           * u, for pz_light_pick_weight (owned; read-only after
+	                           * pz_light_prepare, so threads may share it) */
 };
+
+/*
+** The pick table of a gonio light: a local unit direction d maps without
+** trigonometry to the square [0, 1]^2 by the octahedral map: p = d / (|dx| +
+** |dy| + |dz|); for dz < 0 the lower half is folded out, (px, py) ->
+** ((1 - |py|) sign px, (1 - |px|) sign py); u = (px + 1) / 2, v = (py + 1) / 2.
+** The square is cut into PZ_LIGHT_PICK_N x PZ_LIGHT_PICK_N cells (each about
+** 4 pi / N^2 sr, 3 degrees across); a cell holds the largest intensity of
+** (PZ_LIGHT_PICK_SUB + 1)^2 directions spread evenly over it, its edges and
+** corners included (a lattice of N SUB + 1 points a side, under a degree
+** apart), and never less than PZ_LIGHT_PICK_FLOOR times the lamp's peak. 32 KB
+** a lamp; prepared in a few ms (66049 intensity evaluations).
+*/
+#define PZ_LIGHT_PICK_N 64
+#define PZ_LIGHT_PICK_SUB 4
+#define PZ_LIGHT_PICK_FLOOR 1e-3
 
 /* Set the common fields (kind, name, pos = 0, rot = identity, spectrum E,
  * unit LUMENS, value 0, everything else 0/NULL). */
@@ -137,10 +158,20 @@ struct pz_light_li {
 int pz_light_sample_li(const struct pz_light *l, const double point[3], double wave_um,
                        const double u[2], struct pz_light_li *out);
 
-/* A delta light's luminous illuminance (lx) at point on a face turned to it,
- * I_v(toward point) / d^2, and the unit direction from point to the light in
- * dir (may be NULL); 0 for area lights and at the light's own position. */
-double pz_light_delta_illuminance(const struct pz_light *l, const double point[3], double dir[3]);
+/*
+** The weight (lx) with which the light choice at a scene face
+** (pz_world_pick_light_at) favours a delta light at point, and the unit
+** direction from point to the light in dir (may be NULL): I / d^2 on a face
+** turned to the light, with I the exact luminous intensity toward point for
+** point and spot lights, and for gonio lights the pick table's value of the
+** cell holding the direction times i_v: an upper estimate of the intensity
+** there (it may fall below it where the distribution peaks sharply between
+** the cell's sample directions), never below the floor, so it is > 0 in every
+** direction, and in every direction with light in particular. 0 for area
+** lights, at the light's own position, outside a spot's cone and for a lamp
+** of zero scale. Cheap: no trigonometry, no table search.
+*/
+double pz_light_pick_weight(const struct pz_light *l, const double point[3], double dir[3]);
 
 /* Density (sr^-1 at point) with which pz_light_sample_li would pick the light
  * point y (mm), for MIS with a BSDF-sampled ray from point that hit the light

@@ -256,7 +256,8 @@ int pz_world_add_light(struct pz_world *w, const struct pz_light *l, struct pz_d
 	w->cap_light = (int)cap;
 	struct pz_light *L = &w->light[w->n_light];
 	*L = *l;
-	L->tri_cdf = NULL;
+	L->tri_cdf = NULL;   /* the tables are the copy's own (pz_light_prepare) */
+	L->pick_cd = NULL;
 	char why[160];
 	if (pz_light_prepare(L, why, sizeof why)) {
 		pz_diag_add(dl, PZ_ERROR, PZ_ERR_RANGE, "<memory>", 0, 0, "%s", why);
@@ -566,12 +567,18 @@ int pz_world_pick_light_at(const struct pz_world *w, const double x[3], const do
 	if (w->n_light == 0 || w->n_light > PICK_AT_MAX)
 		return pz_world_pick_light(w, u, prob);
 	double e[PICK_AT_MAX], E = 0.0, D = 0.0;
-	/* the weight is each lamp's exact share of the unoccluded illuminance, so it
-	 * is zero only where the lamp gives the face nothing (behind it, outside
-	 * its beam): no defensive share is needed */
+	/* The estimate stays unbiased as long as every lamp that can light x has a
+	 * probability > 0 there. A lamp's weight is its unoccluded illuminance at
+	 * x with the intensity of pz_light_pick_weight: exact for point and spot
+	 * lights, zero only where the lamp gives x nothing (outside a spot's cone,
+	 * behind the face: the cosine); an IES lamp's is its pick table's cell,
+	 * only near the exact intensity and never below the table's floor (1e-3
+	 * of its peak), so > 0 in every direction, light or not. No defensive
+	 * share is needed then: a weight too small where the table misses a peak
+	 * costs noise, not bias, and only the cosine can make a weight 0. */
 	for (int i = 0; i < w->n_light; i++) {
 		double dir[3];
-		e[i] = pz_light_delta_illuminance(&w->light[i], x, dir);
+		e[i] = pz_light_pick_weight(&w->light[i], x, dir);
 		if (e[i] > 0.0 && n)
 			e[i] *= fmax(pz_dot3(n, dir), 0.0);
 		const struct pz_light *L = &w->light[i];

@@ -226,8 +226,12 @@ double pz_world_light_prob(const struct pz_world *w, int light);
  * has the normal n (NULL when it also transmits): the area lights keep their
  * flux probability (pz_world_light_prob, which the MIS of an emitter hit by a
  * BSDF ray uses); the delta lights share theirs in proportion to their
- * unoccluded illuminance at x (the cosine at n included). In a room of six lamps the flux pick spends most shadow rays on lamps
- * far away or aimed elsewhere. Its index and probability, -1 when none. */
+ * unoccluded illuminance at x (the cosine at n included) as
+ * pz_light_pick_weight estimates it: exact for point and spot lights, from a
+ * cheap table for IES lamps (not exact; unbiased because the table's floor
+ * keeps every IES lamp's weight > 0 wherever the cosine is). In a room of six
+ * lamps the flux pick spends most shadow rays on lamps far away or aimed
+ * elsewhere. Its index and probability, -1 when none. */
 int pz_world_pick_light_at(const struct pz_world *w, const double x[3], const double n[3],
                            double u, double *prob);
 

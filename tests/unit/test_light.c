@@ -309,6 +309,87 @@ Test(light, gonio)
 	cr_assert_str_eq(why, "'downlight': distribution of flux 0 lm");
 }
 
+/*
+** The light choice's weight (pz_light_pick_weight): for point and spot lights
+** the exact I / d^2 (lx at a face turned to the lamp): 100 cd at 2 m is 25 lx;
+** a 500 cd spot gives its full intensity inside the inner cone, half at the
+** middle cosine of the falloff, none outside. For a gonio light, the table:
+** a distribution peaking at the nadir (the cosine one above) has its peak in
+** the nadir's cell, which the lattice holds (a corner of the octahedral map),
+** so 2 m below gives exactly I0 / 4; straight behind the lamp, where no cell
+** has light, the floor, 1e-3 I0 / 4. Area lights and the lamp's own position
+** weigh 0.
+*/
+Test(light, pick_weight)
+{
+	char why[128];
+	struct pz_light l;
+	pz_light_init(&l, PZ_LIGHT_POINT, "bulb");
+	l.unit = PZ_LIGHT_CANDELA;
+	l.value = 100.0;
+	l.pos[0] = 10.0;
+	cr_assert_eq(pz_light_prepare(&l, why, sizeof why), 0, "%s", why);
+	double x[3] = { 10.0 + 2000.0 * 0.6, 2000.0 * 0.8, 0.0 }, dir[3];
+	cr_assert_float_eq(pz_light_pick_weight(&l, x, dir), 25.0, 1e-12);
+	cr_assert_float_eq(dir[0], -0.6, 1e-15);
+	cr_assert_float_eq(dir[1], -0.8, 1e-15);
+	cr_assert_float_eq(dir[2], 0.0, 1e-15);
+	cr_assert_eq(pz_light_pick_weight(&l, l.pos, NULL), 0.0);
+
+	pz_light_init(&l, PZ_LIGHT_SPOT, "spot");
+	const double down[3] = { 0, 0, -1 }, rx[3] = { 1, 0, 0 };
+	cr_assert_eq(pz_light_set_frame(&l, down, rx), 0);
+	l.cos_inner = cos(20 * M_PI / 180);
+	l.cos_outer = cos(30 * M_PI / 180);
+	l.unit = PZ_LIGHT_CANDELA;
+	l.value = 500.0;
+	cr_assert_eq(pz_light_prepare(&l, why, sizeof why), 0, "%s", why);
+	double s10 = sin(10 * M_PI / 180), c10 = cos(10 * M_PI / 180);
+	double in[3] = { 2000 * s10, 0, -2000 * c10 };
+	cr_assert_float_eq(pz_light_pick_weight(&l, in, NULL), 500.0 / 4.0, 1e-12);
+	double cm = 0.5 * (l.cos_inner + l.cos_outer), sm = sqrt(1 - cm * cm);
+	double mid[3] = { 0, 2000 * sm, -2000 * cm };
+	cr_assert_float_eq(pz_light_pick_weight(&l, mid, NULL), 0.5 * 500.0 / 4.0, 1e-9);
+	double s35 = sin(35 * M_PI / 180), c35 = cos(35 * M_PI / 180);
+	double out[3] = { -1000 * s35, 0, -1000 * c35 };
+	cr_assert_eq(pz_light_pick_weight(&l, out, NULL), 0.0);
+
+	static const double i0 = 300.0;
+	pz_light_init(&l, PZ_LIGHT_GONIO, "downlight");
+	l.gonio.ctx = &i0;
+	l.gonio.intensity = cos_intensity;
+	l.gonio.sample = cos_sample;
+	l.gonio.pdf = cos_pdf;
+	l.gonio.flux_lm = M_PI * i0;
+	l.gonio.peak_cd = i0;
+	const double ax[3] = { -1, 0, 0 }, rz[3] = { 0, 0, 1 };   /* nadir along world +x */
+	cr_assert_eq(pz_light_set_frame(&l, ax, rz), 0);
+	l.unit = PZ_LIGHT_TABLE;
+	l.pos[1] = 50.0;
+	cr_assert_eq(pz_light_prepare(&l, why, sizeof why), 0, "%s", why);
+	cr_assert_not_null(l.pick_cd);
+	double nadir[3] = { 2000.0, 50.0, 0.0 }, behind[3] = { -2000.0, 50.0, 0.0 };
+	cr_assert_float_eq(pz_light_pick_weight(&l, nadir, dir), i0 / 4.0, 1e-9 * i0);
+	cr_assert_float_eq(dir[0], -1.0, 1e-15);
+	cr_assert_float_eq(pz_light_pick_weight(&l, behind, NULL), 1e-3 * i0 / 4.0, 1e-12 * i0);
+	/* twice the lumens, twice the weight */
+	l.unit = PZ_LIGHT_LUMENS;
+	l.value = 2.0 * M_PI * i0;
+	cr_assert_eq(pz_light_prepare(&l, why, sizeof why), 0, "%s", why);
+	cr_assert_float_eq(pz_light_pick_weight(&l, nadir, NULL), 2.0 * i0 / 4.0, 1e-9 * i0);
+	pz_light_release(&l);
+	cr_assert_null(l.pick_cd);
+
+	pz_light_init(&l, PZ_LIGHT_RECT, "panel");
+	l.width_mm = l.height_mm = 100.0;
+	l.unit = PZ_LIGHT_NITS;
+	l.value = 1000.0;
+	cr_assert_eq(pz_light_prepare(&l, why, sizeof why), 0, "%s", why);
+	double above[3] = { 0, 0, 1000 };
+	cr_assert_eq(pz_light_pick_weight(&l, above, NULL), 0.0);
+	pz_light_release(&l);
+}
+
 Test(light, frame_and_errors)
 {
 	struct pz_light l;

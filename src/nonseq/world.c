@@ -567,15 +567,17 @@ int pz_world_pick_light_at(const struct pz_world *w, const double x[3], const do
 	if (w->n_light == 0 || w->n_light > PICK_AT_MAX)
 		return pz_world_pick_light(w, u, prob);
 	double e[PICK_AT_MAX], E = 0.0, D = 0.0;
-	/* The estimate stays unbiased as long as every lamp that can light x has a
-	 * probability > 0 there. A lamp's weight is its unoccluded illuminance at
-	 * x with the intensity of pz_light_pick_weight: exact for point and spot
-	 * lights, zero only where the lamp gives x nothing (outside a spot's cone,
-	 * behind the face: the cosine); an IES lamp's is its pick table's cell,
-	 * only near the exact intensity and never below the table's floor (1e-3
-	 * of its peak), so > 0 in every direction, light or not. No defensive
-	 * share is needed then: a weight too small where the table misses a peak
-	 * costs noise, not bias, and only the cosine can make a weight 0. */
+	/* The estimate is unbiased as long as every lamp that can light x has a
+	 * probability > 0 there; the weights need not be exact, the nearer to
+	 * proportional the lower the noise. Point and spot lights weigh their
+	 * exact illuminance (pz_light_pick_weight), 0 only where they give x
+	 * nothing (outside a spot's cone); an IES lamp its pick table's upper
+	 * estimate, which the table's floor (1e-3 of the peak) keeps > 0 in every
+	 * direction, lit or not. The cosine makes a weight 0 only behind the face,
+	 * where a face that does not transmit (n given) gets nothing from the
+	 * lamp either. So no defensive share is needed: a table value below the
+	 * exact intensity (a peak between its lattice points) costs noise, not
+	 * bias. */
 	for (int i = 0; i < w->n_light; i++) {
 		double dir[3];
 		e[i] = pz_light_pick_weight(&w->light[i], x, dir);

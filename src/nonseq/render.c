@@ -339,9 +339,15 @@ static void run_tile(struct ctx *c, int tile)
 				double e[NL * PZ_PATH_MAXW] = { 0 };
 				const double *wk = wave + k * (size_t)nw, *pk = ipdf + k * (size_t)nw;
 				struct pz_path_rng rng = { c->o->seed, (pix << 32) | (s & 0xffffffffu), 0 };
-				double uf[PZ_UF_N];
-				first_numbers(sd, s, c->o->first_vertex_random, uf);
 				for (int q = 0; q < nr; q++) {
+					/* through a real lens each wavelength's path is a scene
+					 * sample of its own: its first vertex takes the next index
+					 * of the pixel's sequence (the nr paths of sample s are
+					 * indices s nr .. s nr + nr - 1), so the lamps, light points
+					 * and directions are stratified over all its paths rather
+					 * than repeated per wavelength */
+					double uf[PZ_UF_N];
+					first_numbers(sd, s * (uint64_t)nr + (uint64_t)q, c->o->first_vertex_random, uf);
 					const struct pz_cam_ray *rq = &r[k * (size_t)nr + (size_t)q];
 					bool from_sensor = w->model == PZ_MODEL_DEVICE && w->sensor_object >= 0;
 					if (from_sensor) {

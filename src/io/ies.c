@@ -688,7 +688,7 @@ double pz_ies_intensity(const struct pz_ies *ies, double theta_deg, double phi_d
 	int nv = ies->n_v;
 	if (!(theta_deg >= ies->v_deg[0] - ANGLE_EPS) || !(theta_deg <= ies->v_deg[nv - 1] + ANGLE_EPS))
 		return 0.0;
-	double p = wrap360(phi_deg);
+	double p = phi_deg >= 0.0 && phi_deg < 360.0 ? phi_deg : wrap360(phi_deg);
 	int j = interval(ies->p_deg, ies->n_p, p);
 	double s = (p - ies->p_deg[j]) / (ies->p_deg[j + 1] - ies->p_deg[j]);
 	const double *g0 = ies->grid + (size_t)j * (size_t)nv, *g1 = g0 + nv;
@@ -701,16 +701,23 @@ double pz_ies_intensity(const struct pz_ies *ies, double theta_deg, double phi_d
 	return (1 - s) * ((1 - t) * g0[i] + t * g0[i + 1]) + s * ((1 - t) * g1[i] + t * g1[i + 1]);
 }
 
-static void dir_angles(const double d[3], double *theta_deg, double *phi_deg)
+/* The angles of the unit direction d (|d| = 1, so sqrt cannot overflow); a
+ * rotationally symmetric table has no need of phi (0). */
+static void dir_angles(const struct pz_ies *ies, const double d[3], double *theta_deg,
+                       double *phi_deg)
 {
-	*theta_deg = atan2(hypot(d[0], d[1]), -d[2]) / DEG;
-	*phi_deg = (d[0] == 0 && d[1] == 0) ? 0.0 : wrap360(atan2(d[1], d[0]) / DEG);
+	*theta_deg = atan2(sqrt(d[0] * d[0] + d[1] * d[1]), -d[2]) / DEG;
+	*phi_deg = 0.0;
+	if (ies->symmetry != PZ_IES_ROTATIONAL && (d[0] != 0 || d[1] != 0)) {
+		double p = atan2(d[1], d[0]) / DEG;
+		*phi_deg = p < 0.0 ? p + 360.0 : p;
+	}
 }
 
 double pz_ies_intensity_dir(const struct pz_ies *ies, const double dir[3])
 {
 	double th, ph;
-	dir_angles(dir, &th, &ph);
+	dir_angles(ies, dir, &th, &ph);
 	return pz_ies_intensity(ies, th, ph);
 }
 

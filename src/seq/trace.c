@@ -425,9 +425,11 @@ stop:
 
 /*
 ** The common step, a sphere or plane (c = 0 gives t = -z/n) between two media
-** with no aperture test and no tilt: the same formulas as conic_intersect (surface.c) with k = 0 and a unit
+** with no tilt: the same formulas as conic_intersect (surface.c) with k = 0 and a unit
 ** direction (A = c), the normal (-c x, -c y, 1 - c z) already unit on the
-** sphere, and Snell with mu = n1/n2 from a table. Rays it cannot settle
+** sphere, the aperture test of step_general (pz_aperture_blocks at the hit,
+** in the surface's frame) when the surface has one or the semi-diameters
+** clip, and Snell with mu = n1/n2 from a table. Rays it cannot settle
 ** (the far branch) go to step_general.
 */
 static void step_sphere(const struct pz_trace_sys *sys, const struct pz_path_step *st, int k,
@@ -435,6 +437,8 @@ static void step_sphere(const struct pz_trace_sys *sys, const struct pz_path_ste
 {
 	double c = sys->geom[st->surf].c, oz = st->off[2];
 	bool refr = st->kind == PZ_STEP_REFRACT;
+	const struct pz_surface *sf = &sys->lens->surf[st->surf];
+	bool aper = sf->aper.kind != PZ_APER_NONE || o->clip_semi_diam;
 	for (int i = 0; i < cnt; i++) {
 		if (ch->dead[i])
 			continue;
@@ -453,6 +457,16 @@ static void step_sphere(const struct pz_trace_sys *sys, const struct pz_path_ste
 		}
 		ch->x[i] = hx; ch->y[i] = hy; ch->z[i] = hz;
 		ch->kend[i] = k;
+		if (aper && pz_aperture_blocks(sf, hx, hy, o->clip_semi_diam)) {
+			if (ch->status[i] == PZ_RAY_OK) {
+				ch->status[i] = PZ_RAY_VIGNETTED;
+				ch->fsurf[i] = st->surf;
+			}
+			if (!o->keep_vignetted) {
+				ch->dead[i] = true;
+				continue;
+			}
+		}
 		if (!refr)
 			continue;
 		double nx = -c * hx, ny = -c * hy, nz = wz;
@@ -502,9 +516,7 @@ static void trace_range(const struct pz_trace_sys *sys, const struct pz_ray_path
 		for (int k = 0; k < path->n; k++) {
 			const struct pz_path_step *st = &path->step[k];
 			const struct pz_surf_geom *g = &sys->geom[st->surf];
-			const struct pz_surface *sf = &sys->lens->surf[st->surf];
 			bool fast = mu_tab && st->shift_only && g->type == PZ_SURF_STANDARD && g->k == 0.0 &&
-			            sf->aper.kind == PZ_APER_NONE && !o->clip_semi_diam &&
 			            (st->kind == PZ_STEP_REFRACT || st->kind == PZ_STEP_DUMMY);
 			if (fast) {
 				for (size_t j = 0; j < nw; j++)

@@ -264,50 +264,86 @@ static void trace_back(const struct pz_camera *c, size_t n, const double *sx, co
 		pass[i] = b->status[i] == PZ_RAY_OK;
 }
 
-/* pbrt-v4's exit-pupil bound: a grid over 1.5 times the rear aperture, traced
- * from sensor points along +x at the band's ends and middle, at the shortest,
- * middle and longest wavelengths; the box of the rays through, grown by two
- * grid cells. */
+/* A probe of the pupil: rays from sensor points on +x (lens units) to the
+ * rear-plane points (qx, qy) of a grid; any[i] whether the ray to point i
+ * got through for one of the sensor points and wavelengths probe_band
+ * tried. */
+struct probe {
+	size_t n;
+	struct pz_ray_batch b;
+	double *sx, *sy, *qx, *qy;
+	bool *pass, *any;
+};
+
+static void probe_release(struct probe *p)
+{
+	pz_free(p->sx); pz_free(p->sy); pz_free(p->qx); pz_free(p->qy);
+	pz_free(p->pass); pz_free(p->any);
+	pz_ray_batch_release(&p->b);
+}
+
+static int probe_init(struct probe *p, size_t n)
+{
+	memset(p, 0, sizeof *p);
+	p->n = n;
+	p->sx = pz_malloc(n * sizeof *p->sx);
+	p->sy = pz_calloc(n, sizeof *p->sy);
+	p->qx = pz_malloc(n * sizeof *p->qx);
+	p->qy = pz_malloc(n * sizeof *p->qy);
+	p->pass = pz_malloc(n * sizeof *p->pass);
+	p->any = pz_malloc(n * sizeof *p->any);
+	if (pz_ray_batch_init(&p->b, n) || !p->sx || !p->sy || !p->qx || !p->qy || !p->pass ||
+	    !p->any) {
+		probe_release(p);
+		return -1;
+	}
+	return 0;
+}
+
+/* Band k's probe: from the band's inner edge, middle and outer edge, at the
+ * shortest, middle and longest wavelengths. */
+static void probe_band(const struct pz_camera *c, struct probe *p, int k)
+{
+	int waves[3] = { 0, c->n_waves / 2, c->n_waves - 1 };
+	memset(p->any, 0, p->n * sizeof *p->any);
+	for (int e = 0; e < 3; e++) {
+		double r = c->sensor_half_diag / c->unit_mm * (k + 0.5 * e) / PZ_CAMERA_BANDS;
+		for (size_t i = 0; i < p->n; i++)
+			p->sx[i] = r;
+		for (int w = 0; w < 3; w++) {
+			trace_back(c, p->n, p->sx, p->sy, p->qx, p->qy, waves[w], &p->b, p->pass);
+			for (size_t i = 0; i < p->n; i++)
+				p->any[i] |= p->pass[i];
+		}
+	}
+}
+
+/* pbrt-v4's exit-pupil bound: a grid over 1.5 times the rear aperture, probed
+ * per band (probe_band); the box of the rays through, grown by two grid
+ * cells. */
 static int bound_exit_pupil(struct pz_camera *c)
 {
 	enum { G = 48 };
 	double u = c->unit_mm;
 	double R = 1.5 * c->rear_r / u;
-	size_t n = (size_t)G * G;
-	struct pz_ray_batch b;
-	if (pz_ray_batch_init(&b, n))
+	struct probe p;
+	if (probe_init(&p, (size_t)G * G))
 		return -1;
-	double *sx = pz_malloc(n * sizeof *sx), *sy = pz_calloc(n, sizeof *sy);
-	double *qx = pz_malloc(n * sizeof *qx), *qy = pz_malloc(n * sizeof *qy);
-	bool *pass = pz_malloc(n * sizeof *pass);
-	if (!sx || !sy || !qx || !qy || !pass) {
-		pz_free(sx); pz_free(sy); pz_free(qx); pz_free(qy); pz_free(pass);
-		pz_ray_batch_release(&b);
-		return -1;
-	}
 	double cell = 2.0 * R / G;
 	for (int j = 0; j < G; j++)
 		for (int i = 0; i < G; i++) {
-			qx[j * G + i] = -R + (i + 0.5) * cell;
-			qy[j * G + i] = -R + (j + 0.5) * cell;
+			p.qx[j * G + i] = -R + (i + 0.5) * cell;
+			p.qy[j * G + i] = -R + (j + 0.5) * cell;
 		}
-	int waves[3] = { 0, c->n_waves / 2, c->n_waves - 1 };
 	int any = 0;
 	for (int k = 0; k < PZ_CAMERA_BANDS; k++) {
 		double lo[2] = { INFINITY, INFINITY }, hi[2] = { -INFINITY, -INFINITY };
-		for (int e = 0; e < 3; e++) {
-			double r = c->sensor_half_diag / u * (k + 0.5 * e) / PZ_CAMERA_BANDS;
-			for (size_t i = 0; i < n; i++)
-				sx[i] = r;
-			for (int w = 0; w < 3; w++) {
-				trace_back(c, n, sx, sy, qx, qy, waves[w], &b, pass);
-				for (size_t i = 0; i < n; i++)
-					if (pass[i]) {
-						lo[0] = fmin(lo[0], qx[i]); hi[0] = fmax(hi[0], qx[i]);
-						lo[1] = fmin(lo[1], qy[i]); hi[1] = fmax(hi[1], qy[i]);
-					}
+		probe_band(c, &p, k);
+		for (size_t i = 0; i < p.n; i++)
+			if (p.any[i]) {
+				lo[0] = fmin(lo[0], p.qx[i]); hi[0] = fmax(hi[0], p.qx[i]);
+				lo[1] = fmin(lo[1], p.qy[i]); hi[1] = fmax(hi[1], p.qy[i]);
 			}
-		}
 		if (lo[0] > hi[0]) {
 			c->band[k][0] = c->band[k][1] = c->band[k][2] = c->band[k][3] = 0.0;
 			continue;
@@ -318,37 +354,26 @@ static int bound_exit_pupil(struct pz_camera *c)
 		c->band[k][2] = (lo[1] - 2.0 * cell) * u;
 		c->band[k][3] = (hi[1] + 2.0 * cell) * u;
 	}
-	pz_free(sx); pz_free(sy); pz_free(qx); pz_free(qy); pz_free(pass);
-	pz_ray_batch_release(&b);
+	probe_release(&p);
 	return any ? 0 : 1;
 }
 
 /*
 ** The rows of each band's box (camera.h): NC ray columns on each of the
-** PZ_CAMERA_ROWS + 1 lines between the rows, traced as the box was (the band's
-** ends and middle, three wavelengths); a row's span runs from the leftmost to
-** the rightmost ray through on either of its two lines, grown by a column on
-** each side. A row whose lines see no ray takes a neighbour's span (a sliver
-** of the pupil between two lines). The rest of the box, a third of it at the
-** field's edge where the pupil is a cat's eye, is no longer sampled.
+** PZ_CAMERA_ROWS + 1 lines between the rows, probed as the box was
+** (probe_band); a row's span runs from the leftmost to the rightmost ray
+** through on either of its two lines, grown by a column on each side. A row
+** whose lines see no ray takes a neighbour's span (a sliver of the pupil
+** between two lines). The rest of the box, a third of it at the field's
+** edge where the pupil is a cat's eye, is no longer sampled.
 */
 static int narrow_bands(struct pz_camera *c)
 {
 	enum { NC = 64, NL = PZ_CAMERA_ROWS + 1 };
 	double u = c->unit_mm;
-	size_t n = (size_t)NC * NL;
-	struct pz_ray_batch b;
-	if (pz_ray_batch_init(&b, n))
+	struct probe p;
+	if (probe_init(&p, (size_t)NC * NL))
 		return -1;
-	double *sx = pz_malloc(n * sizeof *sx), *sy = pz_calloc(n, sizeof *sy);
-	double *qx = pz_malloc(n * sizeof *qx), *qy = pz_malloc(n * sizeof *qy);
-	bool *pass = pz_malloc(n * sizeof *pass);
-	if (!sx || !sy || !qx || !qy || !pass) {
-		pz_free(sx); pz_free(sy); pz_free(qx); pz_free(qy); pz_free(pass);
-		pz_ray_batch_release(&b);
-		return -1;
-	}
-	int waves[3] = { 0, c->n_waves / 2, c->n_waves - 1 };
 	for (int k = 0; k < PZ_CAMERA_BANDS; k++) {
 		const double *bx = c->band[k];
 		double cw = (bx[1] - bx[0]) / NC, h = (bx[3] - bx[2]) / PZ_CAMERA_ROWS;
@@ -359,23 +384,17 @@ static int narrow_bands(struct pz_camera *c)
 		}
 		for (int l = 0; l < NL; l++)
 			for (int i = 0; i < NC; i++) {
-				qx[l * NC + i] = (bx[0] + (i + 0.5) * cw) / u;
-				qy[l * NC + i] = (bx[2] + l * h) / u;
+				p.qx[l * NC + i] = (bx[0] + (i + 0.5) * cw) / u;
+				p.qy[l * NC + i] = (bx[2] + l * h) / u;
 			}
-		for (int e = 0; e < 3 && cw > 0.0; e++) {
-			double r = c->sensor_half_diag / u * (k + 0.5 * e) / PZ_CAMERA_BANDS;
-			for (size_t i = 0; i < n; i++)
-				sx[i] = r;
-			for (int w = 0; w < 3; w++) {
-				trace_back(c, n, sx, sy, qx, qy, waves[w], &b, pass);
-				for (int l = 0; l < NL; l++)
-					for (int i = 0; i < NC; i++)
-						if (pass[l * NC + i]) {
-							lo[l] = fmin(lo[l], qx[l * NC + i] * u);
-							hi[l] = fmax(hi[l], qx[l * NC + i] * u);
-						}
-			}
-		}
+		if (cw > 0.0)
+			probe_band(c, &p, k);
+		for (int l = 0; l < NL && cw > 0.0; l++)
+			for (int i = 0; i < NC; i++)
+				if (p.any[l * NC + i]) {
+					lo[l] = fmin(lo[l], p.qx[l * NC + i] * u);
+					hi[l] = fmax(hi[l], p.qx[l * NC + i] * u);
+				}
 		double (*row)[2] = c->row[k];
 		for (int j = 0; j < PZ_CAMERA_ROWS; j++) {
 			double a = fmin(lo[j], lo[j + 1]), z = fmax(hi[j], hi[j + 1]);
@@ -407,8 +426,7 @@ static int narrow_bands(struct pz_camera *c)
 		for (int j = 1; j <= PZ_CAMERA_ROWS; j++)
 			c->row_cdf[k][j] = sum > 0.0 ? c->row_cdf[k][j] / sum : 0.0;
 	}
-	pz_free(sx); pz_free(sy); pz_free(qx); pz_free(qy); pz_free(pass);
-	pz_ray_batch_release(&b);
+	probe_release(&p);
 	return 0;
 }
 

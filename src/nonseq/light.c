@@ -570,24 +570,28 @@ int pz_light_sample_li(const struct pz_light *l, const double point[3], double w
 	return out->li > 0.0 ? 0 : -1;
 }
 
-double pz_light_pick_weight(const struct pz_light *l, const double point[3], double dir[3])
+double pz_light_pick_weight(const struct pz_light *l, const double point[3], const double n[3])
 {
 	if (l->kind == PZ_LIGHT_RECT || l->kind == PZ_LIGHT_MESH)
 		return 0.0;
 	double d[3] = { l->pos[0] - point[0], l->pos[1] - point[1], l->pos[2] - point[2] };
-	double d2 = pz_dot3(d, d), dist = sqrt(d2);
-	if (!(dist > 0.0))
+	double d2 = pz_dot3(d, d);
+	if (!(d2 > 0.0))
 		return 0.0;
-	double back[3] = { -d[0] / dist, -d[1] / dist, -d[2] / dist };
-	if (dir)
-		for (int k = 0; k < 3; k++)
-			dir[k] = -back[k];
+	/* the cosine first: a lamp behind the face costs nothing more */
+	double cn = n ? pz_dot3(n, d) : 1.0;
+	if (!(cn > 0.0))
+		return 0.0;
+	double dist = sqrt(d2), g = (n ? cn / dist : 1.0) / (d2 * MM2);
+	double back[3] = { -d[0], -d[1], -d[2] };   /* light -> point, length dist */
 	if (l->kind == PZ_LIGHT_GONIO) {
 		double loc[3];
-		to_local(l, back, loc);
-		return l->i_v * pick_table_cd(l, loc) / (d2 * MM2);
+		to_local(l, back, loc);   /* the octahedral map needs no unit vector */
+		return l->i_v * pick_table_cd(l, loc) * g;
 	}
-	return delta_intensity(l, back) / (d2 * MM2);
+	for (int k = 0; k < 3; k++)
+		back[k] /= dist;
+	return delta_intensity(l, back) * g;
 }
 
 double pz_light_pdf_li(const struct pz_light *l, const double point[3], const double y[3],

@@ -160,18 +160,19 @@ int pz_light_sample_li(const struct pz_light *l, const double point[3], double w
 
 /*
 ** The weight (lx) with which the light choice at a scene face
-** (pz_world_pick_light_at) favours a delta light at point, and the unit
-** direction from point to the light in dir (may be NULL): I / d^2 on a face
-** turned to the light, with I the exact luminous intensity toward point for
-** point and spot lights, and for gonio lights the pick table's value of the
-** cell holding the direction times i_v: an upper estimate of the intensity
-** there (it may fall below it where the distribution peaks sharply between
-** the cell's sample directions), never below the floor, so it is > 0 in every
+** (pz_world_pick_light_at) favours a delta light at point, whose face turned
+** to the arriving ray has the unit normal n (NULL: a face that also
+** transmits, no cosine): I cos / d^2, 0 when the lamp is behind the face
+** (cos <= 0), with I the exact luminous intensity toward point for point and
+** spot lights, and for gonio lights the pick table's value of the cell
+** holding the direction times i_v: an upper estimate of the intensity there
+** (it may fall below it where the distribution peaks sharply between the
+** cell's sample directions), never below the floor, so it is > 0 in every
 ** direction, and in every direction with light in particular. 0 for area
 ** lights, at the light's own position, outside a spot's cone and for a lamp
-** of zero scale. Cheap: no trigonometry, no table search.
+** of zero scale. Cheap: no trigonometry, no table search, one square root.
 */
-double pz_light_pick_weight(const struct pz_light *l, const double point[3], double dir[3]);
+double pz_light_pick_weight(const struct pz_light *l, const double point[3], const double n[3]);
 
 /* Density (sr^-1 at point) with which pz_light_sample_li would pick the light
  * point y (mm), for MIS with a BSDF-sampled ray from point that hit the light

@@ -579,10 +579,7 @@ int pz_world_pick_light_at(const struct pz_world *w, const double x[3], const do
 	 * exact intensity (a peak between its lattice points) costs noise, not
 	 * bias. */
 	for (int i = 0; i < w->n_light; i++) {
-		double dir[3];
-		e[i] = pz_light_pick_weight(&w->light[i], x, dir);
-		if (e[i] > 0.0 && n)
-			e[i] *= fmax(pz_dot3(n, dir), 0.0);
+		e[i] = pz_light_pick_weight(&w->light[i], x, n);
 		const struct pz_light *L = &w->light[i];
 		if (L->kind != PZ_LIGHT_RECT && L->kind != PZ_LIGHT_MESH)
 			D += pz_world_light_prob(w, i);

@@ -312,11 +312,12 @@ Test(light, gonio)
 /*
 ** The light choice's weight (pz_light_pick_weight): for point and spot lights
 ** the exact I / d^2 (lx at a face turned to the lamp): 100 cd at 2 m is 25 lx;
+** on a face, times the cosine, and 0 from behind it;
 ** a 500 cd spot gives its full intensity inside the inner cone, half at the
 ** middle cosine of the falloff, none outside. For a gonio light, the table:
 ** a distribution peaking at the nadir (the cosine one above) has its peak in
 ** the nadir's cell, which the lattice holds (a corner of the octahedral map),
-** so 2 m below gives exactly I0 / 4; straight behind the lamp, where no cell
+** so 2 m below gives exactly I0 / 4 (also on a face turned to the lamp); straight behind the lamp, where no cell
 ** has light, the floor, 1e-3 I0 / 4. Area lights and the lamp's own position
 ** weigh 0.
 */
@@ -329,11 +330,12 @@ Test(light, pick_weight)
 	l.value = 100.0;
 	l.pos[0] = 10.0;
 	cr_assert_eq(pz_light_prepare(&l, why, sizeof why), 0, "%s", why);
-	double x[3] = { 10.0 + 2000.0 * 0.6, 2000.0 * 0.8, 0.0 }, dir[3];
-	cr_assert_float_eq(pz_light_pick_weight(&l, x, dir), 25.0, 1e-12);
-	cr_assert_float_eq(dir[0], -0.6, 1e-15);
-	cr_assert_float_eq(dir[1], -0.8, 1e-15);
-	cr_assert_float_eq(dir[2], 0.0, 1e-15);
+	double x[3] = { 10.0 + 2000.0 * 0.6, 2000.0 * 0.8, 0.0 };
+	cr_assert_float_eq(pz_light_pick_weight(&l, x, NULL), 25.0, 1e-12);
+	/* on a face: times the cosine toward the lamp (-0.6, -0.8, 0), nothing from behind */
+	const double nf[3] = { 0.0, -1.0, 0.0 }, nb[3] = { 0.0, 1.0, 0.0 };
+	cr_assert_float_eq(pz_light_pick_weight(&l, x, nf), 25.0 * 0.8, 1e-12);
+	cr_assert_eq(pz_light_pick_weight(&l, x, nb), 0.0);
 	cr_assert_eq(pz_light_pick_weight(&l, l.pos, NULL), 0.0);
 
 	pz_light_init(&l, PZ_LIGHT_SPOT, "spot");
@@ -369,8 +371,9 @@ Test(light, pick_weight)
 	cr_assert_eq(pz_light_prepare(&l, why, sizeof why), 0, "%s", why);
 	cr_assert_not_null(l.pick_cd);
 	double nadir[3] = { 2000.0, 50.0, 0.0 }, behind[3] = { -2000.0, 50.0, 0.0 };
-	cr_assert_float_eq(pz_light_pick_weight(&l, nadir, dir), i0 / 4.0, 1e-9 * i0);
-	cr_assert_float_eq(dir[0], -1.0, 1e-15);
+	cr_assert_float_eq(pz_light_pick_weight(&l, nadir, NULL), i0 / 4.0, 1e-9 * i0);
+	const double nx[3] = { -1.0, 0.0, 0.0 };   /* a face at the nadir turned to the lamp */
+	cr_assert_float_eq(pz_light_pick_weight(&l, nadir, nx), i0 / 4.0, 1e-9 * i0);
 	cr_assert_float_eq(pz_light_pick_weight(&l, behind, NULL), 1e-3 * i0 / 4.0, 1e-12 * i0);
 	/* twice the lumens, twice the weight */
 	l.unit = PZ_LIGHT_LUMENS;

@@ -122,15 +122,13 @@ static void pick_bounds(const char *path)
 	for (int k = 0; k < n; k++) {
 		double z = 1.0 - 2.0 * pz_rng_uniform(41, 0, (uint64_t)k);
 		double ph = 2.0 * M_PI * pz_rng_uniform(41, 1, (uint64_t)k), r = sqrt(fmax(0.0, 1.0 - z * z));
-		double loc[3] = { r * cos(ph), r * sin(ph), z }, x[3], dir[3];
+		double loc[3] = { r * cos(ph), r * sin(ph), z }, x[3];
 		for (int i = 0; i < 3; i++)
 			x[i] = l.pos[i] + 1000.0 * (l.rot[3 * i] * loc[0] + l.rot[3 * i + 1] * loc[1] +
 			                            l.rot[3 * i + 2] * loc[2]);
-		double wgt = pz_light_pick_weight(&l, x, dir);
+		double wgt = pz_light_pick_weight(&l, x, NULL);
 		double ex = pz_ies_intensity_dir(ies, loc);
 		cr_assert_geq(wgt, 1e-3 * peak * (1.0 - 1e-12), "%s: weight %g below the floor", path, wgt);
-		for (int i = 0; i < 3; i++)
-			cr_assert_float_eq(dir[i], (l.pos[i] - x[i]) / 1000.0, 1e-9);
 		if (!(ex > 0.0))
 			continue;
 		lit++;

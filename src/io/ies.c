@@ -237,6 +237,19 @@ static int cmp_node(const void *x_, const void *y_)
 	return x->p < y->p ? -1 : x->p > y->p ? 1 : x->a - y->a;
 }
 
+/* The spacing of the n >= 2 increasing angles a when they are uniform (to
+ * 1e-9 of a degree), else 0. */
+static double uniform_step(const double *a, int n)
+{
+	if (n < 2)
+		return 0.0;
+	double step = (a[n - 1] - a[0]) / (n - 1);
+	for (int i = 1; i < n; i++)
+		if (fabs(a[i] - (a[0] + i * step)) > 1e-9)
+			return 0.0;
+	return step;
+}
+
 static double wrap360(double p)
 {
 	p = fmod(p, 360.0);
@@ -340,6 +353,7 @@ static int build(struct pz_ies *ies)
 		}
 	}
 	ies->flux = sum;
+	ies->v_step = uniform_step(ies->v_deg, nv);
 	if (sum > 0)
 		for (size_t k = 1; k <= cells; k++)
 			ies->cell_cdf[k] /= sum;
@@ -683,6 +697,21 @@ static int interval(const double *a, int n, double x)
 	return lo;
 }
 
+/* The interval holding x as interval() finds it, in one step on a uniform
+ * grid of spacing step (> 0), moved by one where rounding put it beside. */
+static int interval_on(const double *a, int n, double step, double x)
+{
+	if (!(step > 0.0))
+		return interval(a, n, x);
+	double f = (x - a[0]) / step;
+	int i = f > 0.0 ? (f < n - 2 ? (int)f : n - 2) : 0;
+	if (i > 0 && a[i] > x)
+		i--;
+	else if (i < n - 2 && a[i + 1] <= x)
+		i++;
+	return i;
+}
+
 double pz_ies_intensity(const struct pz_ies *ies, double theta_deg, double phi_deg)
 {
 	int nv = ies->n_v;
@@ -694,7 +723,7 @@ double pz_ies_intensity(const struct pz_ies *ies, double theta_deg, double phi_d
 	const double *g0 = ies->grid + (size_t)j * (size_t)nv, *g1 = g0 + nv;
 	if (nv == 1)
 		return (1 - s) * g0[0] + s * g1[0];
-	int i = interval(ies->v_deg, nv, theta_deg);
+	int i = interval_on(ies->v_deg, nv, ies->v_step, theta_deg);
 	double t = (theta_deg - ies->v_deg[i]) / (ies->v_deg[i + 1] - ies->v_deg[i]);
 	t = fmin(fmax(t, 0), 1);
 	s = fmin(fmax(s, 0), 1);

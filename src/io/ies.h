@@ -84,6 +84,7 @@ struct pz_ies {
 	double *grid;                /* n_p * n_v scaled candela: grid[p * n_v + v] */
 	double *cell_cdf;            /* (n_p - 1) * (n_v - 1) + 1: cumulative cell flux / flux */
 	double flux;                 /* lumens: the exact integral of the interpolant */
+	double v_step;               /* the vertical angles' spacing when uniform, else 0 */
 };
 
 /* Read an IES file. On success *out is the file (free with pz_ies_free), PZ_OK.

@@ -276,8 +276,11 @@ static double sensor_nee(const struct pz_world *w, const double p[3], double wav
 ** wavelengths (stratified over the spectrum, pz_spectrum_sample_waves): the
 ** ideal lens does not disperse, so one camera ray and one path evaluate the
 ** lights at all of them (hero wavelengths); through a real lens each
-** wavelength has its own camera ray and path (the same sensor point and
-** pupil sample).
+** wavelength has its own camera ray and path, and they cost as much as nw
+** samples, so each is one: its own sensor point, pupil sample and first
+** scene vertex, the nr paths of sample s taking the indices s nr .. s nr +
+** nr - 1 of the pixel's sequences (with the same sensor point and pupil
+** sample for all, the room's direct image had twice the variance).
 */
 static void run_tile(struct ctx *c, int tile)
 {
@@ -306,14 +309,17 @@ static void run_tile(struct ctx *c, int tile)
 		for (int i = 0; i < c->nx; i++) {
 			uint64_t pix = (uint64_t)j * (uint64_t)c->nx + (uint64_t)i;
 			for (uint64_t s = c->s0; s < c->s0 + c->ns; s++, k++) {
-				double a = halton(c, 2, 0, pix, s), bb = halton(c, 3, 1, pix, s), px, py;
-				pz_sensor_point(&w->sensor, i, j, a, bb, &px, &py);
-				double u0 = halton(c, 5, 2, pix, s), u1 = halton(c, 7, 3, pix, s);
 				double *wk = wave + k * (size_t)nw, *pk = ipdf + k * (size_t)nw;
 				pz_spectrum_sample_waves(halton(c, 11, 4, pix, s), nw, wk, pk);
 				for (int q = 0; q < nw; q++)
 					pk[q] = pk[q] > 0.0 ? 1.0 / pk[q] : 0.0;
 				for (int q = 0; q < nr; q++) {
+					/* each camera ray its own sensor point and pupil sample,
+					 * index s nr + q of the pixel's sequence */
+					uint64_t sq = s * (uint64_t)nr + (uint64_t)q;
+					double a = halton(c, 2, 0, pix, sq), bb = halton(c, 3, 1, pix, sq), px, py;
+					pz_sensor_point(&w->sensor, i, j, a, bb, &px, &py);
+					double u0 = halton(c, 5, 2, pix, sq), u1 = halton(c, 7, 3, pix, sq);
 					size_t kq = k * (size_t)nr + (size_t)q;
 					x[kq] = px;
 					y[kq] = py;

@@ -462,10 +462,12 @@ Test(render, light_traced_errors_are_honest)
 ** camera rays sample the rear opening only, which the lamp is far outside
 ** (before that estimate the layer was 0 there), and where a lamp is inside
 ** that cone but beside the lens (the double Gauss's 16 deg lamp) they found
-** it so seldom that each find was a firefly. Asserted: every such pixel
-** within 4 errors of E (its error is the spectral sampling's, the lamp's
-** point hardly matters), and their mean value / E within 3 errors + 1e-3 of
-** 1, that error under 3 % at 16 samples of 4 wavelengths.
+** it so seldom that each find was a firefly. Asserted: every pixel whose 8 x
+** 8 points all see the lamp within 4 errors of E averaged over them (its
+** error is the spectral sampling's, the lamp's point hardly matters; a
+** pixel the shadow's edge crosses is left out, its centre's E is not its
+** value), and their mean value / E within 3 errors + 1e-3 of 1, that error
+** under 3 % at 16 samples of 4 wavelengths.
 */
 Test(render, sensor_sees_a_lamp_beside_the_lens)
 {
@@ -510,21 +512,30 @@ Test(render, sensor_sees_a_lamp_beside_the_lens)
 	double q = 0.0, vq = 0.0;
 	for (int j = 0; j < 20; j++)
 		for (int i = 0; i < 20; i++) {
-			double x, y;
-			pz_sensor_point(&w.sensor, i, j, 0.5, 0.5, &x, &y);
-			double v[3] = { l.pos[0] - x, l.pos[1] - y, l.pos[2] - zs };
-			double d = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-			bool clear = true;
-			for (int k = 0; k < 2; k++) {
-				double z = k ? 4.0 : 0.0, t = (z - zs) / v[2];
-				/* the plate's rim at z = 4, the stop plate (the housing's
-				 * 1.2 x 10 mm) at z = 0 */
-				clear = clear && hypot(x + t * v[0], y + t * v[1]) > (k ? 10.5 : 12.5);
-			}
-			if (!clear)
-				continue;
-			double cl = -(ax[0] * v[0] + ax[1] * v[1] + ax[2] * v[2]) / d, cs = -v[2] / d;
-			double E = lum * a * a * 1e-6 * cl * cs / (d * d * 1e-6);
+			/* E over the pixel: 8 x 8 points, each lit or in the shadow of
+			 * the plate's rim (z = 4, r = 10 mm) or of the stop plate (the
+			 * housing's 1.2 x 10 mm, z = 0) */
+			double E = 0.0;
+			int lit = 0;
+			for (int b = 0; b < 8; b++)
+				for (int a8 = 0; a8 < 8; a8++) {
+					double x, y;
+					pz_sensor_point(&w.sensor, i, j, (a8 + 0.5) / 8, (b + 0.5) / 8, &x, &y);
+					double v[3] = { l.pos[0] - x, l.pos[1] - y, l.pos[2] - zs };
+					double d = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+					bool clear = true;
+					for (int k = 0; k < 2; k++) {
+						double z = k ? 4.0 : 0.0, t = (z - zs) / v[2];
+						clear = clear && hypot(x + t * v[0], y + t * v[1]) > (k ? 10.0 : 12.0);
+					}
+					if (!clear)
+						continue;
+					double cl = -(ax[0] * v[0] + ax[1] * v[1] + ax[2] * v[2]) / d, cs = -v[2] / d;
+					E += lum * a * a * 1e-6 * cl * cs / (d * d * 1e-6) / 64.0;
+					lit++;
+				}
+			if (lit < 64)
+				continue;                          /* the shadow's edge crosses it */
 			size_t p = (size_t)j * 20 + (size_t)i;
 			double got = r.xyz[PZ_LAYER_DIRECT][3 * p + 1], e = r.err[PZ_LAYER_DIRECT][p];
 			cr_assert(e > 0.0 && fabs(got - E) <= 4.0 * e, "pixel (%d, %d): %.6g lx +- %.3g, E %.6g",

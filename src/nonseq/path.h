@@ -76,7 +76,7 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
 **   the camera ray alone finds a small lamp so seldom that each find is a
 **   firefly. 0: as pz_path_trace.
 ** - u_first (NULL: none): the numbers of the path's first scene vertex,
-**   stratified over the pixel's samples by the render (render.c), used once
+**   stratified over the pixel's paths by the render (render.c), used once
 **   per camera path (the first branch to reach a scene surface) instead of
 **   random numbers: PZ_UF_N of them, at PZ_UF_LIGHT the light choice of the
 **   next-event estimate, PZ_UF_POINT two for the light point

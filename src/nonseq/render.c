@@ -147,16 +147,17 @@ static void first_seeds(const struct ctx *c, uint64_t pix, uint32_t sd[FIRST_SEE
 }
 
 /*
-** The numbers of a sample's first scene vertex (path.h, u_first), from the
-** pixel's sample index s: the light choice, the light point (2), the event
+** The numbers of a camera path's first scene vertex (path.h, u_first), from
+** its index s in the pixel (the sample's, or s nr + q for the nr wavelength
+** paths of a sample through a real lens): the light choice, the light point (2), the event
 ** (1) and direction (2) of the continuation, the roulette. Each group is
 ** an Owen-scrambled (0, 1)- or (0, 2)-sequence in base 2 (the radical
 ** inverse, with sobol2 for a pair's second number) of the index, itself
 ** shuffled by a nested uniform scramble with its own seed (Burley,
 ** "Practical hash-based Owen scrambling", JCGT 9(4), 2020: padding). The
 ** shuffle maps the first 2^k indices onto themselves and the scrambles keep
-** the net, so after 1, 2, 4, ... samples the pixel's lamps are chosen in
-** their flux shares and its light points and directions are stratified
+** the net, so after 1, 2, 4, ... paths the pixel's lamp choices are spread
+** over [0, 1) evenly and its light points and directions are stratified
 ** jointly over the pair's square; the shuffles decorrelate the groups from
 ** each other and from the pixel-position dimension, which is base 2 too.
 ** Each number is uniform on its own (the scrambles' seeds are random per

@@ -570,9 +570,14 @@ int pz_light_sample_li(const struct pz_light *l, const double point[3], double w
 	return out->li > 0.0 ? 0 : -1;
 }
 
+bool pz_light_is_delta(const struct pz_light *l)
+{
+	return l->kind == PZ_LIGHT_POINT || l->kind == PZ_LIGHT_SPOT || l->kind == PZ_LIGHT_GONIO;
+}
+
 double pz_light_pick_weight(const struct pz_light *l, const double point[3], const double n[3])
 {
-	if (l->kind == PZ_LIGHT_RECT || l->kind == PZ_LIGHT_MESH)
+	if (!pz_light_is_delta(l))
 		return 0.0;
 	double d[3] = { l->pos[0] - point[0], l->pos[1] - point[1], l->pos[2] - point[2] };
 	double d2 = pz_dot3(d, d);

@@ -133,6 +133,10 @@ int pz_light_prepare(struct pz_light *l, char *why, size_t n);
 /* Free what pz_light_prepare allocated (NULL is fine). */
 void pz_light_release(struct pz_light *l);
 
+/* A point, spot or gonio light (no area: reached only by next-event
+ * estimation, never hit by a ray). */
+bool pz_light_is_delta(const struct pz_light *l);
+
 /* Total spectral radiant flux (W/um) at wave_um. */
 double pz_light_power(const struct pz_light *l, double wave_um);
 

@@ -92,10 +92,6 @@ struct branch {
 /* A path stops after this many medium events whatever its weight (a guard). */
 #define MAX_VOL_EVENTS 100000L
 
-static bool light_is_delta(const struct pz_light *l)
-{
-	return l->kind == PZ_LIGHT_POINT || l->kind == PZ_LIGHT_SPOT || l->kind == PZ_LIGHT_GONIO;
-}
 
 /*
 ** The in-scatter from the delta light l (picked with probability ps) along the
@@ -199,7 +195,7 @@ static void seg_pick_probs(const struct pz_world *w, const double o[3], const do
 	for (int l = 0; l < w->n_light; l++) {
 		prob[l] = 0.0;
 		const struct pz_light *L = &w->light[l];
-		if (!light_is_delta(L))
+		if (!pz_light_is_delta(L))
 			continue;
 		double v[3] = { L->pos[0] - o[0], L->pos[1] - o[1], L->pos[2] - o[2] };
 		double t0 = pz_dot3(v, d);
@@ -268,7 +264,7 @@ static void medium_nee_delta(const struct pz_world *w, const struct branch *b, d
 	} else {
 		l = pz_world_pick_light(w, u0, &ps);
 	}
-	if (l < 0 || !light_is_delta(&w->light[l]) || !(ps > 0.0))
+	if (l < 0 || !pz_light_is_delta(&w->light[l]) || !(ps > 0.0))
 		return;
 	double mis = halo_weight_path(w, b, l, ps);
 	if (!(mis > 0.0))
@@ -299,7 +295,7 @@ static void halo_sample(const struct pz_world *w, const struct branch *b, const 
 	int l = pz_world_pick_light(w, u0, &ps);
 	if (l < 0 || !(ps > 0.0))
 		return;     /* ran: drew nothing for this pick (its density still counts) */
-	if (!light_is_delta(&w->light[l]))
+	if (!pz_light_is_delta(&w->light[l]))
 		return;
 	const double *lp = w->light[l].pos;
 	double a[3] = { lp[0] - y[0], lp[1] - y[1], lp[2] - y[2] };
@@ -381,7 +377,7 @@ static void medium_nee_area(const struct pz_world *w, const struct branch *b, co
 	double u0 = pz_path_rand(rng);
 	double u[2] = { pz_path_rand(rng), pz_path_rand(rng) };
 	int l = pz_world_pick_light(w, u0, &ps);
-	if (l < 0 || light_is_delta(&w->light[l]))
+	if (l < 0 || pz_light_is_delta(&w->light[l]))
 		return;
 	struct pz_light_li s;
 	if (pz_light_sample_li(&w->light[l], x, waves[0], u, &s) != 0 || !(s.li > 0.0))

@@ -85,11 +85,21 @@ static double radical_inverse(unsigned b, uint64_t s)
 	return r;
 }
 
-/* Halton dimension of sample s, Cranley-Patterson rotated per pixel. */
-static double halton(const struct ctx *c, unsigned base, int dim, uint64_t pix, uint64_t s)
+/* The Halton dimensions of a camera sample (pixel x, y, pupil u, v,
+ * wavelength), their bases, and the pixel's Cranley-Patterson rotations. */
+enum { HALTON_DIMS = 5 };
+static const unsigned halton_base[HALTON_DIMS] = { 2, 3, 5, 7, 11 };
+
+static void halton_shifts(const struct ctx *c, uint64_t pix, double shift[HALTON_DIMS])
 {
-	double r = radical_inverse(base, s) + pz_rng_uniform(c->o->seed, 0x5a5a000000000000ull | pix,
-	                                                    (uint64_t)dim);
+	for (int k = 0; k < HALTON_DIMS; k++)
+		shift[k] = pz_rng_uniform(c->o->seed, 0x5a5a000000000000ull | pix, (uint64_t)k);
+}
+
+/* Halton dimension dim of sample s, rotated by the pixel's shift. */
+static double halton(const double shift[HALTON_DIMS], int dim, uint64_t s)
+{
+	double r = radical_inverse(halton_base[dim], s) + shift[dim];
 	return r >= 1.0 ? r - 1.0 : r;
 }
 
@@ -309,18 +319,20 @@ static void run_tile(struct ctx *c, int tile)
 	for (int j = j0; j < j1; j++)
 		for (int i = 0; i < c->nx; i++) {
 			uint64_t pix = (uint64_t)j * (uint64_t)c->nx + (uint64_t)i;
+			double sh[HALTON_DIMS];
+			halton_shifts(c, pix, sh);
 			for (uint64_t s = c->s0; s < c->s0 + c->ns; s++, k++) {
 				double *wk = wave + k * (size_t)nw, *pk = ipdf + k * (size_t)nw;
-				pz_spectrum_sample_waves(halton(c, 11, 4, pix, s), nw, wk, pk);
+				pz_spectrum_sample_waves(halton(sh, 4, s), nw, wk, pk);
 				for (int q = 0; q < nw; q++)
 					pk[q] = pk[q] > 0.0 ? 1.0 / pk[q] : 0.0;
 				for (int q = 0; q < nr; q++) {
 					/* each camera ray its own sensor point and pupil sample,
 					 * index s nr + q of the pixel's sequence */
 					uint64_t sq = s * (uint64_t)nr + (uint64_t)q;
-					double a = halton(c, 2, 0, pix, sq), bb = halton(c, 3, 1, pix, sq), px, py;
-					pz_sensor_point(&w->sensor, i, j, a, bb, &px, &py);
-					double u0 = halton(c, 5, 2, pix, sq), u1 = halton(c, 7, 3, pix, sq);
+					double px, py;
+					pz_sensor_point(&w->sensor, i, j, halton(sh, 0, sq), halton(sh, 1, sq), &px, &py);
+					double u0 = halton(sh, 2, sq), u1 = halton(sh, 3, sq);
 					size_t kq = k * (size_t)nr + (size_t)q;
 					x[kq] = px;
 					y[kq] = py;
@@ -346,6 +358,7 @@ static void run_tile(struct ctx *c, int tile)
 				double e[NL * PZ_PATH_MAXW] = { 0 };
 				const double *wk = wave + k * (size_t)nw, *pk = ipdf + k * (size_t)nw;
 				struct pz_path_rng rng = { c->o->seed, (pix << 32) | (s & 0xffffffffu), 0 };
+				bool from_sensor = w->model == PZ_MODEL_DEVICE && w->sensor_object >= 0;
 				for (int q = 0; q < nr; q++) {
 					/* through a real lens each wavelength's path is a scene
 					 * sample of its own: its first vertex takes the next index
@@ -356,7 +369,6 @@ static void run_tile(struct ctx *c, int tile)
 					double uf[PZ_UF_N];
 					first_numbers(sd, s * (uint64_t)nr + (uint64_t)q, c->o->first_vertex_random, uf);
 					const struct pz_cam_ray *rq = &r[k * (size_t)nr + (size_t)q];
-					bool from_sensor = w->model == PZ_MODEL_DEVICE && w->sensor_object >= 0;
 					if (from_sensor) {
 						/* the sensor point's own next-event estimate, whatever
 						 * the camera ray */

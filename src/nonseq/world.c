@@ -580,8 +580,7 @@ int pz_world_pick_light_at(const struct pz_world *w, const double x[3], const do
 	 * bias. */
 	for (int i = 0; i < w->n_light; i++) {
 		e[i] = pz_light_pick_weight(&w->light[i], x, n);
-		const struct pz_light *L = &w->light[i];
-		if (L->kind != PZ_LIGHT_RECT && L->kind != PZ_LIGHT_MESH)
+		if (pz_light_is_delta(&w->light[i]))
 			D += pz_world_light_prob(w, i);
 		E += e[i];
 	}
@@ -590,9 +589,7 @@ int pz_world_pick_light_at(const struct pz_world *w, const double x[3], const do
 	double c = 0.0, p = 0.0;
 	int last = -1;
 	for (int i = 0; i < w->n_light; i++) {
-		const struct pz_light *L = &w->light[i];
-		double pf = pz_world_light_prob(w, i);
-		double pi = L->kind == PZ_LIGHT_RECT || L->kind == PZ_LIGHT_MESH ? pf : D * e[i] / E;
+		double pi = pz_light_is_delta(&w->light[i]) ? D * e[i] / E : pz_world_light_prob(w, i);
 		if (!(pi > 0.0))
 			continue;
 		last = i;

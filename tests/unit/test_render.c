@@ -617,6 +617,19 @@ Test(render, sensor_crop_window)
 	cr_assert_float_eq(d.off_x, 0.0, 0.0);
 }
 
+/* A world holding one Lambertian plane z = zw (10 x 10 m, normal +z) of
+ * reflectance rho. */
+static void lambert_plane_world(struct pz_world *w, const char *name, double rho, double zw)
+{
+	cr_assert_eq(pz_world_init(w, NULL), 0);
+	struct pz_material m;
+	pz_material_init_lambert(&m, "white", rho, 0.0);
+	int mat = pz_world_add_material(w, &m);
+	const double v[12] = { -5000, -5000, zw, 5000, -5000, zw, 5000, 5000, zw, -5000, 5000, zw };
+	const unsigned t[6] = { 0, 1, 2, 0, 2, 3 };
+	cr_assert_geq(pz_world_add_mesh(w, name, v, 4, t, 2, mat, -1), 0);
+}
+
 /*
 ** pz_world_pick_light_at on a face z = 0 (normal +z) at the origin: a lamp
 ** above (100 cd at 2 m: 25 lx), a second one (800 cd at 2 m, 60 deg off the
@@ -645,13 +658,7 @@ static int add_point(struct pz_world *w, enum pz_light_kind kind, const double p
 Test(render, light_pick_by_illuminance)
 {
 	struct pz_world w;
-	cr_assert_eq(pz_world_init(&w, NULL), 0);
-	struct pz_material m;
-	pz_material_init_lambert(&m, "white", 0.5, 0.0);
-	int mat = pz_world_add_material(&w, &m);
-	const double v[12] = { -5000, -5000, 0, 5000, -5000, 0, 5000, 5000, 0, -5000, 5000, 0 };
-	const unsigned t[6] = { 0, 1, 2, 0, 2, 3 };
-	cr_assert_geq(pz_world_add_mesh(&w, "floor", v, 4, t, 2, mat, -1), 0);
+	lambert_plane_world(&w, "floor", 0.5, 0.0);
 	double s60 = sin(M_PI / 3), c60 = cos(M_PI / 3);
 	const double above[3] = { 0, 0, 2000 }, slant[3] = { 2000 * s60, 0, 2000 * c60 };
 	const double below[3] = { 0, 0, -1000 }, spot[3] = { 0, 300, 2000 };
@@ -714,6 +721,17 @@ Test(render, light_pick_by_illuminance)
 */
 static double sw_w[471], sw_v[471];
 
+/* sw_w, sw_v: the wavelength sampling density over ybar (0 where ybar is),
+ * a spectrum whose every sample carries the same Y. */
+static void fill_flat_y_spectrum(void)
+{
+	for (int i = 0; i < 471; i++) {
+		sw_w[i] = 0.360 + 0.001 * i;
+		double y = pz_cie_y(sw_w[i]);
+		sw_v[i] = y > 0.0 ? pz_spectrum_wave_pdf(sw_w[i]) / y : 0.0;
+	}
+}
+
 /* Illuminance (lux) of a point lamp of I cd at p (mm) on the wall z = zw
  * (normal +z) at (x, y). */
 static double lamp_lux(const double p[3], double I, double x, double y, double zw)
@@ -726,19 +744,9 @@ static double lamp_lux(const double p[3], double I, double x, double y, double z
 Test(render, stratified_light_choice)
 {
 	struct pz_world w;
-	cr_assert_eq(pz_world_init(&w, NULL), 0);
 	double rho = 0.5, zw = -1000.0, I = 1000.0, N = 16.0;
-	struct pz_material m;
-	pz_material_init_lambert(&m, "white", rho, 0.0);
-	int mat = pz_world_add_material(&w, &m);
-	const double v[12] = { -5000, -5000, zw, 5000, -5000, zw, 5000, 5000, zw, -5000, 5000, zw };
-	const unsigned t[6] = { 0, 1, 2, 0, 2, 3 };
-	cr_assert_geq(pz_world_add_mesh(&w, "wall", v, 4, t, 2, mat, -1), 0);
-	for (int i = 0; i < 471; i++) {
-		sw_w[i] = 0.360 + 0.001 * i;
-		double y = pz_cie_y(sw_w[i]);
-		sw_v[i] = y > 0.0 ? pz_spectrum_wave_pdf(sw_w[i]) / y : 0.0;
-	}
+	lambert_plane_world(&w, "wall", rho, zw);
+	fill_flat_y_spectrum();
 	const double pa[3] = { 0, 400, -800 }, pb[3] = { 0, -1200, -200 };
 	const double *pos[2] = { pa, pb };
 	for (int k = 0; k < 2; k++) {
@@ -820,20 +828,10 @@ static double rect_lux(double L, double x0, double x1, double y0, double y1, dou
 static void floor_under_square(bool random_first, uint64_t seed, uint64_t spp, double *rms, double *mean)
 {
 	struct pz_world w;
-	cr_assert_eq(pz_world_init(&w, NULL), 0);
 	double rho = 0.5, zw = -1000.0, c = 200.0, L = 1000.0, N = 16.0;
 	double x0 = 100.0, x1 = 600.0, y0 = -250.0, y1 = 250.0;
-	struct pz_material m;
-	pz_material_init_lambert(&m, "white", rho, 0.0);
-	int mat = pz_world_add_material(&w, &m);
-	const double v[12] = { -5000, -5000, zw, 5000, -5000, zw, 5000, 5000, zw, -5000, 5000, zw };
-	const unsigned t[6] = { 0, 1, 2, 0, 2, 3 };
-	cr_assert_geq(pz_world_add_mesh(&w, "floor", v, 4, t, 2, mat, -1), 0);
-	for (int i = 0; i < 471; i++) {
-		sw_w[i] = 0.360 + 0.001 * i;
-		double y = pz_cie_y(sw_w[i]);
-		sw_v[i] = y > 0.0 ? pz_spectrum_wave_pdf(sw_w[i]) / y : 0.0;
-	}
+	lambert_plane_world(&w, "floor", rho, zw);
+	fill_flat_y_spectrum();
 	struct pz_light l;
 	pz_light_init(&l, PZ_LIGHT_RECT, "lamp");
 	l.pos[0] = 0.5 * (x0 + x1);

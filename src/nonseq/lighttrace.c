@@ -112,23 +112,10 @@ static bool flux_collide(const struct pz_world *w, int med, double wave, double 
                          double o[3], double d[3], double *beta, struct pz_path_rng *rng,
                          struct pz_flux *f)
 {
-	if (med < 0)
+	double a;
+	if (!pz_medium_flight(w, med, wave, tseg, o, d, beta, &a, rng))
 		return false;
-	const struct pz_pmedium *m = &w->media[med];
-	double u0 = pz_path_rand(rng), u1 = pz_path_rand(rng), t, wk;
-	bool scattered;
-	if (pz_pmedium_free_flight(m, 1, &wave, tseg, u0, u1, &t, &scattered, &wk) != 0 || !scattered)
-		return false;
-	double after = *beta * wk;
-	f->absorbed += *beta - after;
-	*beta = after;
-	for (int k = 0; k < 3; k++)
-		o[k] += t * d[k];
-	struct pz_pmedium_coef c;
-	pz_pmedium_coef(m, wave, &c);
-	double wi[3] = { d[0], d[1], d[2] };
-	double u2 = pz_path_rand(rng), u3 = pz_path_rand(rng);
-	pz_hg_sample(c.g, wi, u2, u3, d);
+	f->absorbed += a;
 	return true;
 }
 

@@ -560,8 +560,9 @@ void pz_path_trace_camera(const struct pz_world *w, const double o[3], const dou
 			st->segments++;
 			bool hit = pz_ns_intersect(w->sc, b.o, b.d, 0.0, INFINITY, &b.from, &h);
 			/* Participating medium along the segment */
+			/* the segment's medium (b.med holds to the surface's halo below) */
+			struct pz_pmedium_coef mc = { 0 };
 			if (b.med >= 0) {
-				struct pz_pmedium_coef mc;
 				pz_pmedium_coef(&w->media[b.med], wave_um, &mc);
 				double tseg = hit ? h.t : HUGE_VAL;
 				/* in a lens element's glass: a scattering event is a diffuse device
@@ -583,8 +584,7 @@ void pz_path_trace_camera(const struct pz_world *w, const double o[3], const dou
 							break;
 						if (w->n_light > 0 && !in_lens)
 							medium_nee_area(w, &b, x, &mc, waves, nw, rng, out, st);
-						bool dense = w->medium_method && b.med < w->n_medium_arrays &&
-						             w->medium_method[b.med] == PZ_PMEDIUM_DIFFUSION;
+						bool dense = pz_world_medium_dense(w, b.med);
 						/* no NEE from a jump's end: an area light hit next takes full weight */
 						b.prev_delta = false;
 						b.halo_mis = false;
@@ -594,7 +594,7 @@ void pz_path_trace_camera(const struct pz_world *w, const double o[3], const dou
 							b.prev_delta = true;
 						} else {
 							double wi[3] = { b.d[0], b.d[1], b.d[2] };
-							if (w->n_light > 0 && !dense && !w->no_halo_strategy) {
+							if (w->n_light > 0 && !dense && !in_lens && !w->no_halo_strategy) {
 								struct phase_ctx pc = { mc.g, { wi[0], wi[1], wi[2] } };
 								halo_sample(w, &b, x, NULL, &mc, phase_f, &pc,
 								            layer_of(b.flags), waves, nw, rng, out, st);
@@ -721,11 +721,7 @@ void pz_path_trace_camera(const struct pz_world *w, const double o[3], const dou
 			/* The halo strategy from a scene surface in a medium (halo_sample) */
 			bool halo = false;
 			if (!dev && b.med >= 0 && !material_is_delta(m) && w->n_light > 0 &&
-			    !w->no_halo_strategy &&
-			    !(w->medium_method && b.med < w->n_medium_arrays &&
-			      w->medium_method[b.med] == PZ_PMEDIUM_DIFFUSION)) {
-				struct pz_pmedium_coef mc;
-				pz_pmedium_coef(&w->media[b.med], wave_um, &mc);
+			    !w->no_halo_strategy && !pz_world_medium_dense(w, b.med)) {
 				if (mc.sigma_s > 0.0) {
 					struct surf_ctx sc = { m, b.d, h.n, n1, n2, wave_um };
 					halo_sample(w, &b, h.p, &h, &mc, surf_f, &sc, layer_of(b.flags), waves, nw,

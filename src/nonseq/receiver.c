@@ -331,8 +331,7 @@ static void forward_photon(const struct fwd_job *j, uint64_t id, bool phot, stru
 	int nt = 0;
 	for (int ev = 0; ev < MAX_EVENTS; ev++) {
 		struct pz_ns_hit h;
-		bool dense = med >= 0 && w->medium_method && med < w->n_medium_arrays &&
-		             w->medium_method[med] == PZ_PMEDIUM_DIFFUSION;
+		bool dense = pz_world_medium_dense(w, med);
 		double sd = INFINITY;
 		struct pz_pmedium_coef mc;
 		if (med >= 0) {

@@ -148,6 +148,12 @@ int pz_world_choose_methods(struct pz_world *w)
 	return 0;
 }
 
+bool pz_world_medium_dense(const struct pz_world *w, int k)
+{
+	return w->medium_method && k >= 0 && k < w->n_medium_arrays &&
+	       w->medium_method[k] == PZ_PMEDIUM_DIFFUSION;
+}
+
 void pz_world_medium_report(const struct pz_world *w, int k, char *buf, size_t n)
 {
 	char why[240];

@@ -216,6 +216,8 @@ int pz_world_set_medium_size(struct pz_world *w, int k, double size_mm);
  * of the box of all objects for the scene's medium); pz_world_from_scene calls it; a hand-built world without it
  * traces every medium with the path tracer. 0 or -1. */
 int pz_world_choose_methods(struct pz_world *w);
+/* Whether medium k is traced by diffusion jumps (pz_world_choose_methods). */
+bool pz_world_medium_dense(const struct pz_world *w, int k);
 /* The sentence saying which estimator medium k uses and why. */
 void pz_world_medium_report(const struct pz_world *w, int k, char *buf, size_t n);
 

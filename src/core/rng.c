@@ -14,11 +14,19 @@ static uint64_t mix64(uint64_t z)
 
 #define GOLDEN 0x9e3779b97f4a7c15u   /* 2^64 / golden ratio, SplitMix64's increment */
 
+uint64_t pz_rng_stream_key(uint64_t seed, uint64_t stream)
+{
+	return mix64(mix64(seed + GOLDEN) ^ (stream * GOLDEN + 0x632be59bd9b4e019u));
+}
+
+uint64_t pz_rng_bits_at(uint64_t key, uint64_t index)
+{
+	return mix64(key + index * GOLDEN);
+}
+
 uint64_t pz_rng_bits(uint64_t seed, uint64_t stream, uint64_t index)
 {
-	uint64_t h = mix64(seed + GOLDEN);
-	h = mix64(h ^ (stream * GOLDEN + 0x632be59bd9b4e019u));
-	return mix64(h + index * GOLDEN);
+	return pz_rng_bits_at(pz_rng_stream_key(seed, stream), index);
 }
 
 double pz_rng_uniform(uint64_t seed, uint64_t stream, uint64_t index)

@@ -16,6 +16,12 @@
 */
 uint64_t pz_rng_bits(uint64_t seed, uint64_t stream, uint64_t index);
 
+/* pz_rng_bits in two steps, for many indices of one stream: the stream's key
+ * once, then pz_rng_bits(seed, stream, index) ==
+ * pz_rng_bits_at(pz_rng_stream_key(seed, stream), index). */
+uint64_t pz_rng_stream_key(uint64_t seed, uint64_t stream);
+uint64_t pz_rng_bits_at(uint64_t key, uint64_t index);
+
 /* A uniform double in [0, 1) on the 2^-53 lattice, from pz_rng_bits. */
 double pz_rng_uniform(uint64_t seed, uint64_t stream, uint64_t index);
 

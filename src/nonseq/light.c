@@ -182,6 +182,44 @@ static int build_pick_table(struct pz_light *l)
 	return 0;
 }
 
+/* The 1-D pick table of a rotational distribution (light.h), each step the
+ * largest of its SUB + 1 values of z (through the vertical plane of azimuth
+ * 0), then the floor. 0, or -1 out of memory. */
+static int build_pick_table_z(struct pz_light *l)
+{
+	enum { N = PZ_LIGHT_PICK_NZ, S = PZ_LIGHT_PICK_SUB };
+	const struct pz_light_gonio *g = &l->gonio;
+	l->pick_cd = pz_malloc((size_t)N * sizeof *l->pick_cd);
+	if (!l->pick_cd)
+		return -1;
+	double peak = g->peak_cd > 0.0 ? g->peak_cd : 0.0;
+	for (int k = 0; k < N; k++) {
+		double m = 0.0;
+		for (int j = 0; j <= S; j++) {
+			double z = fmin(1.0, -1.0 + 2.0 * (k + (double)j / S) / N);
+			double d[3] = { sqrt(fmax(0.0, 1.0 - z * z)), 0.0, z };
+			double c = g->intensity(g->ctx, d);
+			m = c > 0.0 ? fmax(m, c) : m;   /* NaN and negatives to 0 */
+		}
+		l->pick_cd[k] = m;
+		peak = fmax(peak, m);
+	}
+	if (!(peak > 0.0))
+		peak = g->flux_lm / (4.0 * M_PI);
+	for (int k = 0; k < N; k++)
+		l->pick_cd[k] = fmax(l->pick_cd[k], PZ_LIGHT_PICK_FLOOR * peak);
+	return 0;
+}
+
+/* The 1-D table's value for the local z of a unit direction. */
+static double pick_table_z_cd(const struct pz_light *l, double z)
+{
+	enum { N = PZ_LIGHT_PICK_NZ };
+	double a = (z + 1.0) * (0.5 * N);   /* clamped as a double: also catches NaN */
+	a = a >= 0.0 ? (a < N - 1 ? a : N - 1) : 0.0;
+	return l->pick_cd[(int)a];
+}
+
 /* The pick table's value (cd, before i_v) of the cell holding the local unit
  * direction d. */
 static double pick_table_cd(const struct pz_light *l, const double d[3])
@@ -319,7 +357,7 @@ int pz_light_prepare(struct pz_light *l, char *why, size_t n)
 			FAIL("'%s': a measured distribution takes lumens, candela or its table", nm);
 		}
 		l->phi_v = l->i_v * g->flux_lm;
-		if (build_pick_table(l))
+		if (g->rotational ? build_pick_table_z(l) : build_pick_table(l))
 			FAIL("'%s': out of memory", nm);
 		break;
 	}
@@ -590,6 +628,11 @@ double pz_light_pick_weight(const struct pz_light *l, const double point[3], con
 	double dist = sqrt(d2), g = (n ? cn / dist : 1.0) / (d2 * MM2);
 	double back[3] = { -d[0], -d[1], -d[2] };   /* light -> point, length dist */
 	if (l->kind == PZ_LIGHT_GONIO) {
+		if (l->gonio.rotational) {
+			/* local z: the third column of rot (the axis) */
+			double z = (l->rot[2] * back[0] + l->rot[5] * back[1] + l->rot[8] * back[2]) / dist;
+			return l->i_v * pick_table_z_cd(l, z) * g;
+		}
 		double loc[3];
 		to_local(l, back, loc);   /* the octahedral map needs no unit vector */
 		return l->i_v * pick_table_cd(l, loc) * g;

@@ -67,6 +67,8 @@ struct pz_light_gonio {
 	double (*pdf)(const void *ctx, const double dir[3]);
 	double flux_lm;       /* integral of intensity over the sphere (lm) */
 	double peak_cd;       /* its largest intensity (pz_ies_peak), for unit CANDELA */
+	bool rotational;      /* the same in every vertical plane (an IES table of one
+	                       * horizontal angle): the pick table is then 1-D */
 };
 
 struct pz_light {
@@ -96,8 +98,11 @@ struct pz_light {
 	double *pick_cd;          /* gonio: PZ_LIGHT_PICK_N^2 upper estimates of the
 	                           * distribution's candelas (before i_v), one per cell of
 	                           * the octahedral map of local directions, row v, column
-	                           * u, for pz_light_pick_weight (owned; read-only after
-	                           * pz_light_prepare, so threads may share it) */
+	                           * u; for a rotational distribution PZ_LIGHT_PICK_NZ of
+	                           * them, one per step of the local z of the unit
+	                           * direction over [-1, 1]; for pz_light_pick_weight
+	                           * (owned; read-only after pz_light_prepare, so threads
+	                           * may share it) */
 };
 
 /*
@@ -115,6 +120,13 @@ struct pz_light {
 #define PZ_LIGHT_PICK_N 64
 #define PZ_LIGHT_PICK_SUB 4
 #define PZ_LIGHT_PICK_FLOOR 1e-3
+/* A rotational distribution's table instead (light.h, gonio.rotational): the
+ * local z of the unit direction (-cos of the vertical angle) cut into
+ * PZ_LIGHT_PICK_NZ equal steps over [-1, 1], each the largest intensity at
+ * PZ_LIGHT_PICK_SUB + 1 values of z spread evenly over it, ends included
+ * (steps of under 2 degrees at the poles, finer elsewhere), and the same
+ * floor; the weight then needs one dot product, no map. */
+#define PZ_LIGHT_PICK_NZ 4096
 
 /* Set the common fields (kind, name, pos = 0, rot = identity, spectrum E,
  * unit LUMENS, value 0, everything else 0/NULL). */

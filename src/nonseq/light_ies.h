@@ -30,7 +30,8 @@ static inline double pz_light_ies_pdf(const void *ctx, const double dir[3])
 	return pz_ies_pdf((const struct pz_ies *)ctx, dir);
 }
 
-/* Fill g from ies (borrowed): callbacks, total flux and peak intensity. */
+/* Fill g from ies (borrowed): callbacks, total flux, peak intensity and
+ * whether it is rotational. */
 static inline void pz_light_gonio_from_ies(struct pz_light_gonio *g, const struct pz_ies *ies)
 {
 	double t, p;
@@ -40,6 +41,7 @@ static inline void pz_light_gonio_from_ies(struct pz_light_gonio *g, const struc
 	g->pdf = pz_light_ies_pdf;
 	g->flux_lm = pz_ies_flux(ies);
 	pz_ies_peak(ies, &g->peak_cd, &t, &p);
+	g->rotational = ies->symmetry == PZ_IES_ROTATIONAL;
 }
 
 #endif

@@ -13,7 +13,12 @@
 
 double pz_path_rand(struct pz_path_rng *r)
 {
-	return pz_rng_uniform(r->seed, r->stream, r->index++);
+	/* pz_rng_uniform(seed, stream, index) with the stream's key made once */
+	if (!r->keyed) {
+		r->key = pz_rng_stream_key(r->seed, r->stream);
+		r->keyed = true;
+	}
+	return (double)(pz_rng_bits_at(r->key, r->index++) >> 11) * 0x1.0p-53;
 }
 
 /* Flags of the device events of a path. */
@@ -87,6 +92,8 @@ struct branch {
 	                          * strategy also ran (halo_sample): MIS with it */
 	double halo_pa;          /* then the density (sr^-1) of that direction */
 	double probe_p[3], probe_d;   /* the last boundary-distance probe (dense media) */
+	int qv;                  /* the stratified numbers' vertex for the branch's next scene
+	                          * vertex (path_qmc.h), -1: random numbers */
 };
 
 /* A path stops after this many medium events whatever its weight (a guard). */
@@ -524,16 +531,19 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
 	pz_path_trace_camera(w, o, d, weight, 0.0, NULL, waves, nw, rng, out, st);
 }
 
-/* The first-vertex number k of u_first if it is in [0, 1), else a random one. */
-static double first_u(const double *u_first, int k, struct pz_path_rng *rng)
+/* The stratified number k of vertex v (v < 0 or none: a random one). */
+static double qmc_u(const struct pz_path_qmc *qmc, int v, int k, struct pz_path_rng *rng)
 {
-	if (u_first && u_first[k] >= 0.0 && u_first[k] < 1.0)
-		return u_first[k];
+	if (qmc && v >= 0) {
+		double u = pz_path_qmc_number(qmc, v, k);
+		if (u >= 0.0 && u < 1.0)
+			return u;
+	}
 	return pz_path_rand(rng);
 }
 
 void pz_path_trace_camera(const struct pz_world *w, const double o[3], const double d[3],
-                          double weight, double cam_pdf, const double *u_first,
+                          double weight, double cam_pdf, const struct pz_path_qmc *qmc,
                           const double *waves, int nw, struct pz_path_rng *rng, double *out,
                           struct pz_path_stats *st)
 {
@@ -543,7 +553,8 @@ void pz_path_trace_camera(const struct pz_world *w, const double o[3], const dou
 	/* cam_pdf > 0: the first segment's emission is weighted against the
 	 * sensor's next-event estimate (path.h) */
 	struct branch b0 = { .beta = weight, .prev_delta = !(cam_pdf > 0.0), .prev_pdf = cam_pdf,
-	                     .from = PZ_NS_FROM_NONE, .med = w->fill_medium, .probe_d = INFINITY };
+	                     .from = PZ_NS_FROM_NONE, .med = w->fill_medium, .probe_d = INFINITY,
+	                     .qv = qmc ? 0 : -1 };
 	memcpy(b0.prev_p, o, sizeof b0.prev_p);
 	memcpy(b0.o, o, sizeof b0.o);
 	memcpy(b0.d, d, sizeof b0.d);
@@ -628,13 +639,11 @@ void pz_path_trace_camera(const struct pz_world *w, const double o[3], const dou
 				break;                      /* escaped: no environment light */
 			bool dev = is_device_object(w, h.object);
 			bool first_scene = !dev && !(b.flags & EV_SCENE);
-			/* the camera sample's numbers for the camera path's first scene
-			 * vertex (path.h), once: the branches of a split draw their own */
-			const double *uf = NULL;
-			if (first_scene) {
-				uf = u_first;
-				u_first = NULL;
-			}
+			/* the stratified numbers of the camera path's scene vertices
+			 * (path.h): the reflected branches of a split draw their own */
+			int qv = -1;
+			if (!dev && b.qv >= 0)
+				qv = b.qv++;
 			double wo_out[3] = { -b.d[0], -b.d[1], -b.d[2] };
 			/* Emission of an area light */
 			int li = h.object < w->n_obj_map ? w->obj_light[h.object] : -1;
@@ -674,7 +683,7 @@ void pz_path_trace_camera(const struct pz_world *w, const double o[3], const dou
 			pz_path_indices(w, &h, wave_um, &n1, &n2);
 			/* Next-event estimation (the non-delta part of the material) */
 			if (!material_is_delta(m) && w->n_light > 0) {
-				double ps, ul = first_u(uf, PZ_UF_LIGHT, rng);
+				double ps, ul = qmc_u(qmc, qv, PZ_QMC_LIGHT, rng);
 				/* a scene face weighs the lamps by what they give it; a device
 				 * face sees no delta light (below) and keeps the flux pick */
 				double na[3];
@@ -683,7 +692,7 @@ void pz_path_trace_camera(const struct pz_world *w, const double o[3], const dou
 				bool sided = !(m->kind == PZ_MAT_LAMBERT && m->t > 0.0);
 				int l = dev ? pz_world_pick_light(w, ul, &ps)
 				            : pz_world_pick_light_at(w, h.p, sided ? na : NULL, ul, &ps);
-				double u[2] = { first_u(uf, PZ_UF_POINT, rng), first_u(uf, PZ_UF_POINT + 1, rng) };
+				double u[2] = { qmc_u(qmc, qv, PZ_QMC_POINT, rng), qmc_u(qmc, qv, PZ_QMC_POINT + 1, rng) };
 				struct pz_light_li s;
 				if (l >= 0 && pz_light_sample_li(&w->light[l], h.p, wave_um, u, &s) == 0 &&
 				    s.li > 0.0 && !(dev && s.delta)) {
@@ -730,8 +739,8 @@ void pz_path_trace_camera(const struct pz_world *w, const double o[3], const dou
 				}
 			}
 			/* Continue: split the first specular device events, else sample one */
-			double u3[3] = { first_u(uf, PZ_UF_BSDF, rng), first_u(uf, PZ_UF_BSDF + 1, rng),
-			                 first_u(uf, PZ_UF_BSDF + 2, rng) };
+			double u3[3] = { qmc_u(qmc, qv, PZ_QMC_BSDF, rng), qmc_u(qmc, qv, PZ_QMC_BSDF + 1, rng),
+			                 qmc_u(qmc, qv, PZ_QMC_BSDF + 2, rng) };
 			struct pz_bsdf_sample s;
 			bool split = false;
 			struct pz_split sp;
@@ -756,6 +765,7 @@ void pz_path_trace_camera(const struct pz_world *w, const double o[3], const dou
 				r.flags = b.flags | (ob->kind == PZ_NS_LENS_SURFACE ? EV_GHOST : 0);
 				r.prev_delta = true;
 				r.halo_mis = false;
+				r.qv = -1;
 				stack[top++] = r;
 				memcpy(s.wo, sp.wo_t, sizeof s.wo);
 				s.event = PZ_EV_SPEC_T;
@@ -788,7 +798,7 @@ void pz_path_trace_camera(const struct pz_world *w, const double o[3], const dou
 			/* Russian roulette on the throughput relative to the camera weight */
 			if (b.depth >= w->rr_depth || b.dev_events > 64) {
 				double q = fmin(0.95, b.beta / weight);
-				if (!(q > 0.0) || first_u(uf, PZ_UF_ROULETTE, rng) >= q)
+				if (!(q > 0.0) || qmc_u(qmc, qv, PZ_QMC_ROULETTE, rng) >= q)
 					break;
 				b.beta /= q;
 			}

@@ -31,16 +31,22 @@
 #ifndef PZ_NONSEQ_PATH_H
 #define PZ_NONSEQ_PATH_H
 
+#include <stdbool.h>
 #include <stdint.h>
 
+#include "path_qmc.h"
 #include "world.h"
 
 enum pz_layer { PZ_LAYER_DIRECT = 0, PZ_LAYER_GHOST, PZ_LAYER_SCATTER, PZ_LAYER__COUNT };
 
 /* Counter-based random numbers of one path: (seed, stream) fixed per camera
- * sample, index counting dimensions. */
+ * sample, index counting dimensions; number k is pz_rng_uniform(seed, stream,
+ * k). key and keyed are the stream's key, made on the first draw (a new rng is
+ * { seed, stream, 0 }, the rest zero). */
 struct pz_path_rng {
 	uint64_t seed, stream, index;
+	uint64_t key;
+	bool keyed;
 };
 double pz_path_rand(struct pz_path_rng *r);
 
@@ -75,21 +81,19 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
 **   point that the render adds (render.c), instead of taking full weight:
 **   the camera ray alone finds a small lamp so seldom that each find is a
 **   firefly. 0: as pz_path_trace.
-** - u_first (NULL: none): the numbers of the path's first scene vertex,
-**   stratified over the pixel's paths by the render (render.c), used once
-**   per camera path (the first branch to reach a scene surface) instead of
-**   random numbers: PZ_UF_N of them, at PZ_UF_LIGHT the light choice of the
-**   next-event estimate, PZ_UF_POINT two for the light point
-**   (pz_light_sample_li's u), PZ_UF_BSDF three for the continuation
-**   (pz_material_sample's u: the event, then the direction), PZ_UF_ROULETTE
-**   one for a Russian roulette there. An entry outside [0, 1) (NAN): a
-**   random number for it.
+** - qmc (NULL: none): the path's stratified numbers (path_qmc.h), used at
+**   each scene vertex of the camera path (the branch that leaves the lens;
+**   the reflected branches of a Fresnel split draw random numbers) instead
+**   of random numbers: at PZ_QMC_LIGHT the light choice of the next-event
+**   estimate, PZ_QMC_POINT two for the light point (pz_light_sample_li's
+**   u), PZ_QMC_BSDF three for the continuation (pz_material_sample's u: the
+**   event, then the direction), PZ_QMC_ROULETTE one for a Russian roulette
+**   there. Where it gives NAN: a random number.
 */
 void pz_path_trace_camera(const struct pz_world *w, const double o[3], const double d[3],
-                          double weight, double cam_pdf, const double *u_first,
+                          double weight, double cam_pdf, const struct pz_path_qmc *qmc,
                           const double *waves, int nw, struct pz_path_rng *rng, double *out,
                           struct pz_path_stats *st);
-enum { PZ_UF_LIGHT = 0, PZ_UF_POINT = 1, PZ_UF_BSDF = 3, PZ_UF_ROULETTE = 6, PZ_UF_N = 7 };
 
 /* Nothing between p and the point at distance dist along unit d (the end
  * point's own surface, at dist, does not block). */

@@ -304,7 +304,7 @@ static int medium_after(const struct pz_world *w, const struct pz_ns_hit *h, dou
 static void forward_photon(const struct fwd_job *j, uint64_t id, bool phot, struct acc *a)
 {
 	const struct pz_world *w = j->w;
-	struct pz_path_rng rng = { j->seed, id, 0 };
+	struct pz_path_rng rng = { .seed = j->seed, .stream = id };
 	double ps, wpdf;
 	int li = pz_world_pick_light(w, pz_path_rand(&rng), &ps);
 	double wave = pz_spectrum_sample_wave_in(pz_path_rand(&rng), w->wave_lo, w->wave_hi, &wpdf);
@@ -437,7 +437,7 @@ static void backward_chunk(const struct bwd_job *j, uint64_t s, bool phot, struc
 	int nw = w->hero_waves >= 1 && w->hero_waves <= PZ_PATH_MAXW ? w->hero_waves : 1;
 	double lf = lift(r);
 	for (size_t b = 0; b < nb; b++) {
-		struct pz_path_rng rng = { j->seed ^ 0x5bd1e9955bd1e995ull, s * nb + b, 0 };
+		struct pz_path_rng rng = { .seed = j->seed ^ 0x5bd1e9955bd1e995ull, .stream = s * nb + b };
 		int bx = (int)(b % (size_t)r->nx), by = (int)(b / (size_t)r->nx);
 		double x = ((bx + pz_path_rand(&rng)) / r->nx - 0.5) * r->width;
 		double y = ((by + pz_path_rand(&rng)) / r->ny - 0.5) * r->height;

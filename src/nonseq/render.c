@@ -13,6 +13,7 @@
 #include "../core/rng.h"
 #include "../core/spectrum.h"
 #include "../core/vec.h"
+#include "path_qmc.h"
 
 static const char *const layer_names[PZ_RENDER_LAYERS] = { "direct", "ghost", "scatter", "sum" };
 
@@ -101,100 +102,6 @@ static double halton(const double shift[HALTON_DIMS], int dim, uint64_t s)
 {
 	double r = radical_inverse(halton_base[dim], s) + shift[dim];
 	return r >= 1.0 ? r - 1.0 : r;
-}
-
-/* A hash of x whose every bit depends on itself and the lower bits only
- * (additions and multiplications by even numbers), after Laine and Karras
- * with the constants of Burley, "Practical hash-based Owen scrambling",
- * JCGT 9(4), 2020. */
-static uint32_t lk_hash(uint32_t x, uint32_t seed)
-{
-	x += seed;
-	x ^= x * 0x6c50b47cu;
-	x ^= x * 0xb82f1e52u;
-	x ^= x * 0xc7afe638u;
-	x ^= x * 0x8d22f6e6u;
-	return x;
-}
-
-static uint32_t reverse_bits(uint32_t x)
-{
-	x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
-	x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
-	x = ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
-	x = ((x >> 8) & 0x00ff00ffu) | ((x & 0x00ff00ffu) << 8);
-	return (x >> 16) | (x << 16);
-}
-
-/* Owen scrambling (nested uniform, Burley 2020) of the 32-bit fraction v. */
-static uint32_t owen(uint32_t v, uint32_t seed)
-{
-	return reverse_bits(lk_hash(reverse_bits(v), seed));
-}
-
-/* The second dimension of Sobol's sequence as a 32-bit fraction: its
- * generator matrix is Pascal's triangle mod 2 (the direction numbers 1/2,
- * 3/4, 5/8, 15/16, ...), so that with the radical inverse as the first it
- * is a (0, 2)-sequence in base 2: any 2^k consecutive points from a multiple
- * of 2^k put one point in each elementary interval of area 2^-k. */
-static uint32_t sobol2(uint32_t i)
-{
-	uint32_t v = 1u << 31, r = 0;
-	for (; i; i >>= 1, v ^= v >> 1)
-		if (i & 1u)
-			r ^= v;
-	return r;
-}
-
-/* The per-pixel seeds of the first scene vertex's numbers (first_numbers):
- * per group of dimensions an index shuffle, per dimension a scramble. */
-#define FIRST_SEEDS 12
-static void first_seeds(const struct ctx *c, uint64_t pix, uint32_t sd[FIRST_SEEDS])
-{
-	for (int k = 0; k < FIRST_SEEDS; k++)
-		sd[k] = (uint32_t)(pz_rng_uniform(c->o->seed, 0x7e7e000000000000ull | pix, (uint64_t)k) *
-		                   4294967296.0);
-}
-
-/*
-** The numbers of a camera path's first scene vertex (path.h, u_first), from
-** its index s in the pixel (the sample's, or s nr + q for the nr wavelength
-** paths of a sample through a real lens): the light choice, the light point (2), the event
-** (1) and direction (2) of the continuation, the roulette. Each group is
-** an Owen-scrambled (0, 1)- or (0, 2)-sequence in base 2 (the radical
-** inverse, with sobol2 for a pair's second number) of the index, itself
-** shuffled by a nested uniform scramble with its own seed (Burley,
-** "Practical hash-based Owen scrambling", JCGT 9(4), 2020: padding). The
-** shuffle maps the first 2^k indices onto themselves and the scrambles keep
-** the net, so after 1, 2, 4, ... paths the pixel's lamp choices are spread
-** over [0, 1) evenly and its light points and directions are stratified
-** jointly over the pair's square; the shuffles decorrelate the groups from
-** each other and from the pixel-position dimension, which is base 2 too.
-** Each number is uniform on its own (the scrambles' seeds are random per
-** pixel), so the estimate stays unbiased. random_rest: all but the light
-** choice NAN (random numbers in the path, the comparison of the tests).
-*/
-static void first_numbers(const uint32_t sd[FIRST_SEEDS], uint64_t s, bool random_rest,
-                          double u[PZ_UF_N])
-{
-	const double f = 1.0 / 4294967296.0;
-	uint32_t i = owen((uint32_t)s, sd[0]);
-	u[PZ_UF_LIGHT] = (double)owen(reverse_bits(i), sd[1]) * f;
-	if (random_rest) {
-		for (int k = 1; k < PZ_UF_N; k++)
-			u[k] = NAN;
-		return;
-	}
-	i = owen((uint32_t)s, sd[2]);
-	u[PZ_UF_POINT] = (double)owen(reverse_bits(i), sd[3]) * f;
-	u[PZ_UF_POINT + 1] = (double)owen(sobol2(i), sd[4]) * f;
-	i = owen((uint32_t)s, sd[5]);
-	u[PZ_UF_BSDF] = (double)owen(reverse_bits(i), sd[6]) * f;
-	i = owen((uint32_t)s, sd[7]);
-	u[PZ_UF_BSDF + 1] = (double)owen(reverse_bits(i), sd[8]) * f;
-	u[PZ_UF_BSDF + 2] = (double)owen(sobol2(i), sd[9]) * f;
-	i = owen((uint32_t)s, sd[10]);
-	u[PZ_UF_ROULETTE] = (double)owen(reverse_bits(i), sd[11]) * f;
 }
 
 /* Colour weights of wavelength wave: X, Y, Z per unit spectral irradiance. */
@@ -352,12 +259,12 @@ static void run_tile(struct ctx *c, int tile)
 		for (int i = 0; i < c->nx; i++) {
 			uint64_t pix = (uint64_t)j * (uint64_t)c->nx + (uint64_t)i;
 			struct acc *A = &c->acc[pix];
-			uint32_t sd[FIRST_SEEDS];
-			first_seeds(c, pix, sd);
+			struct pz_path_qmc qmc = { pz_path_qmc_pixel(c->o->seed, pix), 0,
+			                           c->o->first_vertex_random };
 			for (uint64_t s = c->s0; s < c->s0 + c->ns; s++, k++) {
 				double e[NL * PZ_PATH_MAXW] = { 0 };
 				const double *wk = wave + k * (size_t)nw, *pk = ipdf + k * (size_t)nw;
-				struct pz_path_rng rng = { c->o->seed, (pix << 32) | (s & 0xffffffffu), 0 };
+				struct pz_path_rng rng = { .seed = c->o->seed, .stream = (pix << 32) | (s & 0xffffffffu) };
 				bool from_sensor = w->model == PZ_MODEL_DEVICE && w->sensor_object >= 0;
 				for (int q = 0; q < nr; q++) {
 					/* through a real lens each wavelength's path is a scene
@@ -366,8 +273,7 @@ static void run_tile(struct ctx *c, int tile)
 					 * indices s nr .. s nr + nr - 1), so the lamps, light points
 					 * and directions are stratified over all its paths rather
 					 * than repeated per wavelength */
-					double uf[PZ_UF_N];
-					first_numbers(sd, s * (uint64_t)nr + (uint64_t)q, c->o->first_vertex_random, uf);
+					qmc.index = (uint32_t)(s * (uint64_t)nr + (uint64_t)q);
 					const struct pz_cam_ray *rq = &r[k * (size_t)nr + (size_t)q];
 					if (from_sensor) {
 						/* the sensor point's own next-event estimate, whatever
@@ -383,12 +289,12 @@ static void run_tile(struct ctx *c, int tile)
 					double o[3], d[3], eq[NL * PZ_PATH_MAXW] = { 0 };
 					pz_world_to_world(w, rq->o, rq->d, o, d);
 					if (!disp) {
-						pz_path_trace_camera(w, o, d, rq->weight, 0.0, uf, wk, nw, &rng, e, st);
+						pz_path_trace_camera(w, o, d, rq->weight, 0.0, &qmc, wk, nw, &rng, e, st);
 						continue;
 					}
 					/* from the sensor: the camera ray's pdf for the MIS weights */
 					double cam_pdf = from_sensor ? fabs(rq->d[2]) / rq->weight : 0.0;
-					pz_path_trace_camera(w, o, d, rq->weight, cam_pdf, uf, wk + q, 1, &rng, eq, st);
+					pz_path_trace_camera(w, o, d, rq->weight, cam_pdf, &qmc, wk + q, 1, &rng, eq, st);
 					for (int l = 0; l < NL; l++)
 						e[l * nw + q] += eq[l];
 				}
@@ -426,7 +332,7 @@ static void run_chunk(struct ctx *c, int idx)
 	for (int p = 0; p < co->photons; p++) {
 		double uw = radical_inverse(2, (uint64_t)p) + rot, pdf;
 		double wave = pz_spectrum_sample_wave(uw >= 1.0 ? uw - 1.0 : uw, &pdf);
-		struct pz_path_rng rng = { c->o->seed, (1ull << 63) | (id << 24) | (uint64_t)p, 0 };
+		struct pz_path_rng rng = { .seed = c->o->seed, .stream = (1ull << 63) | (id << 24) | (uint64_t)p };
 		if (pz_lt_image_photon(w, wave, pdf > 0.0 ? 1.0 / pdf : 0.0, &rng, &co->splats, &co->st))
 			co->failed = 1;
 	}
@@ -442,7 +348,7 @@ static void run_chunk(struct ctx *c, int idx)
 			unit = PZ_KM * pz_cie_y(wave) / pdf;
 		else
 			unit = 1.0 / pdf;
-		struct pz_path_rng rng = { c->o->seed, (3ull << 62) | (id << 24) | (uint64_t)p, 0 };
+		struct pz_path_rng rng = { .seed = c->o->seed, .stream = (3ull << 62) | (id << 24) | (uint64_t)p };
 		pz_lt_flux_photon(w, wave, unit, &rng, &co->flux, &co->st);
 	}
 }

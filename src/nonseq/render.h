@@ -14,10 +14,9 @@
 ** Stratification. A pixel's samples take the pixel position, pupil point and
 ** wavelength from a Halton sequence (bases 2, 3, 5, 7, 11) rotated per pixel,
 ** and the numbers of the first scene vertex (the light choice, light point,
-** event and direction of the continuation, roulette) from Owen-scrambled
-** base-2 (0, 2)-sequences padded by index shuffles (path.h,
-** pz_path_trace_camera; render.c, first_numbers); the rest of a path is
-** random.
+** event and direction of the continuation, roulette) and the roulette of
+** every later vertex from Owen-scrambled base-2 (0, 2)-sequences padded by
+** index shuffles (path_qmc.h); the rest of a path is random.
 **
 ** Passes. The render runs passes of 1, 1, 2, 4, 8, ... samples per pixel (up
 ** to a million paths or 8 per pixel a pass)
@@ -73,8 +72,9 @@ struct pz_render_opts {
 	                           * world has (w->fx, world.h: the skips never change the
 	                           * image; this is the check and the baseline of their cost) */
 	bool first_vertex_random; /* the first scene vertex's light point, event, direction
-	                           * and roulette random instead of stratified (the light
-	                           * choice stays): the comparison of the tests and benches */
+	                           * and roulette, and every later vertex's roulette, random
+	                           * instead of stratified (the first light choice stays):
+	                           * the comparison of the tests and benches */
 	pz_render_progress_fn progress;
 	void *progress_ud;
 	atomic_int *cancel;       /* set non-zero to stop (Ctrl-C); may be NULL */

@@ -3,6 +3,7 @@
 */
 #include "world.h"
 #include "lensmedia.h"
+#include "light_ies.h"
 #include "volume_path.h"
 
 #include <math.h>
@@ -673,19 +674,6 @@ static void scene_material(const struct pz_scene_material *sm, struct pz_materia
 	}
 }
 
-static double ies_intensity_cb(const void *ctx, const double dir[3])
-{
-	return pz_ies_intensity_dir(ctx, dir);
-}
-static void ies_sample_cb(const void *ctx, const double u[2], double dir[3], double *pdf)
-{
-	pz_ies_sample(ctx, u, dir, pdf);
-}
-static double ies_pdf_cb(const void *ctx, const double dir[3])
-{
-	return pz_ies_pdf(ctx, dir);
-}
-
 static int add_owned(struct pz_world *w, void *p)
 {
 	size_t cap = (size_t)w->cap_owned;
@@ -749,11 +737,7 @@ static int scene_light(struct pz_world *w, const struct pz_scene *s, size_t k,
 			pz_ies_free(ies);
 			return -1;
 		}
-		l.gonio.ctx = ies;
-		l.gonio.intensity = ies_intensity_cb;
-		l.gonio.sample = ies_sample_cb;
-		l.gonio.pdf = ies_pdf_cb;
-		l.gonio.flux_lm = pz_ies_flux(ies);
+		pz_light_gonio_from_ies(&l.gonio, ies);
 		l.gonio_scale = sl->ies_multiplier > 0.0 ? sl->ies_multiplier : 1.0;
 	}
 	int idx = pz_world_add_light(w, &l, dl);

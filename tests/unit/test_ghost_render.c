@@ -90,7 +90,7 @@ static void run_photons(const struct pz_world *w, double wave, uint64_t n, doubl
 	const struct pz_sensor *s = &w->sensor;
 	double pa = pz_sensor_pixel_area(s) * 1e-6;
 	for (uint64_t k = 0; k < n; k++) {
-		struct pz_path_rng rng = { 7, k, 0 };
+		struct pz_path_rng rng = { .seed = 7, .stream = k };
 		sp.n = 0;
 		cr_assert_eq(pz_lt_image_photon(w, wave, 1.0, &rng, &sp, &st), 0);
 		double pf[2] = { 0, 0 }, ta = 0, tbx = 0, tby = 0;

@@ -113,6 +113,8 @@ static void pick_bounds(const char *path)
 	l.pos[2] = 3000.0;
 	char why[128];
 	cr_assert_eq(pz_light_prepare(&l, why, sizeof why), 0, "%s", why);
+	/* a table of one horizontal angle takes the 1-D table in z */
+	cr_assert_eq(l.gonio.rotational, ies->symmetry == PZ_IES_ROTATIONAL, "%s", path);
 	double peak, t, p;
 	pz_ies_peak(ies, &peak, &t, &p);
 	cr_assert_gt(peak, 0.0);
@@ -149,6 +151,8 @@ static void pick_bounds(const char *path)
 
 Test(light_ies, pick_table_bounds_intensity)
 {
+	/* rotational (the 1-D table): the room's two lamps and the isotropic one;
+	 * the others the octahedral one */
 	pick_bounds("examples/scenes/ies/downlight.ies");
 	pick_bounds("examples/scenes/ies/spot.ies");
 	pick_bounds("tests/data/ies/b90-90-270.ies");

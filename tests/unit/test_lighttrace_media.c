@@ -85,7 +85,7 @@ static void image_flux(double sigma, double D, double f[2])
 	double pa = pz_sensor_pixel_area(&w.sensor) * 1e-6;
 	f[0] = f[1] = 0.0;
 	for (uint64_t k = 0; k < 20000; k++) {
-		struct pz_path_rng rng = { 11, k, 0 };
+		struct pz_path_rng rng = { .seed = 11, .stream = k };
 		sp.n = 0;
 		cr_assert_eq(pz_lt_image_photon(&w, 0.55, 1.0, &rng, &sp, &st), 0);
 		for (size_t q = 0; q < sp.n; q++) {
@@ -156,7 +156,7 @@ static void fog_flux(double sigma, double albedo, double D, long n, struct pz_fl
 	memset(f, 0, sizeof *f);
 	struct pz_path_stats st = { 0 };
 	for (long k = 0; k < n; k++) {
-		struct pz_path_rng rng = { 3, (uint64_t)k, 0 };
+		struct pz_path_rng rng = { .seed = 3, .stream = (uint64_t)k };
 		pz_lt_flux_photon(&w, 0.55, 1.0, &rng, f, &st);
 	}
 	*L_out = w.cam.ideal.z_ep + D;

@@ -1,0 +1,82 @@
+/*
+** The stratified numbers of a pixel's camera paths (path_qmc.h).
+*/
+#include "path_qmc.h"
+
+#include <math.h>
+
+#include "../core/rng.h"
+
+/* A hash of x whose every bit depends on itself and the lower bits only
+ * (additions and multiplications by even numbers), after Laine and Karras
+ * with the constants of Burley 2020. */
+static uint32_t lk_hash(uint32_t x, uint32_t seed)
+{
+	x += seed;
+	x ^= x * 0x6c50b47cu;
+	x ^= x * 0xb82f1e52u;
+	x ^= x * 0xc7afe638u;
+	x ^= x * 0x8d22f6e6u;
+	return x;
+}
+
+static uint32_t reverse_bits(uint32_t x)
+{
+	x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
+	x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
+	x = ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
+	x = ((x >> 8) & 0x00ff00ffu) | ((x & 0x00ff00ffu) << 8);
+	return (x >> 16) | (x << 16);
+}
+
+/* Owen scrambling (nested uniform) of the 32-bit fraction v. */
+static uint32_t owen(uint32_t v, uint32_t seed)
+{
+	return reverse_bits(lk_hash(reverse_bits(v), seed));
+}
+
+/* The second dimension of Sobol's sequence as a 32-bit fraction: its
+ * generator matrix is Pascal's triangle mod 2 (the direction numbers 1/2,
+ * 3/4, 5/8, 15/16, ...), so that with the radical inverse as the first it
+ * is a (0, 2)-sequence in base 2: any 2^k consecutive points from a multiple
+ * of 2^k put one point in each elementary interval of area 2^-k. */
+static uint32_t sobol2(uint32_t i)
+{
+	uint32_t v = 1u << 31, r = 0;
+	for (; i; i >>= 1, v ^= v >> 1)
+		if (i & 1u)
+			r ^= v;
+	return r;
+}
+
+/* Per vertex 12 seeds: per group an index shuffle, per dimension a scramble.
+ * For dimension k: the seed of its group's shuffle, of its own scramble, and
+ * whether it is a pair's second number (Sobol) rather than the first (the
+ * radical inverse). */
+enum { SEEDS_PER_VERTEX = 12 };
+static const unsigned char shuffle_seed[PZ_QMC_N] = { 0, 2, 2, 5, 7, 7, 10 };
+static const unsigned char scramble_seed[PZ_QMC_N] = { 1, 3, 4, 6, 8, 9, 11 };
+static const bool second[PZ_QMC_N] = { false, false, true, false, false, true, false };
+
+uint64_t pz_path_qmc_pixel(uint64_t seed, uint64_t pixel)
+{
+	return pz_rng_stream_key(seed, 0x7e7e000000000000ull | pixel);
+}
+
+static uint32_t seed_of(const struct pz_path_qmc *q, int v, int j)
+{
+	return (uint32_t)(pz_rng_bits_at(q->key, (uint64_t)v * SEEDS_PER_VERTEX + (uint64_t)j) >> 32);
+}
+
+double pz_path_qmc_number(const struct pz_path_qmc *q, int v, int k)
+{
+	if (v < 0 || k < 0 || k >= PZ_QMC_N || (q->light_only && (v > 0 || k != PZ_QMC_LIGHT)) ||
+	    (v > 0 && k != PZ_QMC_ROULETTE))
+		return NAN;
+	uint32_t i = owen(q->index, seed_of(q, v, shuffle_seed[k]));
+	/* owen(reverse_bits(i)) with its two inner reversals cancelled */
+	uint32_t x = second[k] ? owen(sobol2(i), seed_of(q, v, scramble_seed[k]))
+	                       : reverse_bits(lk_hash(i, seed_of(q, v, scramble_seed[k])));
+	return (double)x * (1.0 / 4294967296.0);
+}
+

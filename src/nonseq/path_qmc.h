@@ -1,0 +1,55 @@
+/*
+** The stratified numbers of a pixel's camera paths: at the first scene vertex
+** of a camera path the light choice, the light point, the event and
+** direction of the continuation and the roulette (PZ_QMC_* below), and at
+** every later vertex the roulette, come from sequences over the paths of the
+** pixel instead of from independent random numbers, so that after 1, 2, 4,
+** ... paths a pixel's lamp choices are spread evenly over [0, 1), its light
+** points and directions are stratified jointly over their square, and at
+** each depth the share of its paths that survive the roulette is the
+** expected one, not a binomial draw.
+**
+** Measured on the room (examples/scenes/room-4m.json, the lens model, 64
+** spp): stratifying the roulette of every vertex lowers the direct layer's
+** RMS error by 9% (0.0337 -> 0.0306), about as much as stratifying all seven
+** numbers of every vertex (0.0310), which costs five times a random number
+** per number for it; the roulette of a room of high albedo is most of the
+** noise of its deep bounces.
+**
+** Each group of dimensions (the light choice; the light point's pair; the
+** event; the direction's pair; the roulette) of each vertex is an
+** Owen-scrambled (0, 1)- or (0, 2)-sequence in base 2 (the radical inverse,
+** with the second Sobol dimension for a pair's second number) of the path's
+** index in the pixel, itself shuffled by a nested uniform scramble of its own
+** seed (padding: Burley, "Practical hash-based Owen scrambling", JCGT 9(4),
+** 2020). The shuffle maps the first 2^k indices onto themselves and the
+** scrambles keep the net; the shuffles decorrelate the groups from each
+** other, from the vertices before and from the pixel-position dimension
+** (base 2 too). The seeds are random per pixel (pz_rng), so every number is
+** uniform on its own and the estimate stays unbiased. The numbers are drawn
+** when a vertex asks for them: a path that ends early computes none of the
+** rest.
+*/
+#ifndef PZ_NONSEQ_PATH_QMC_H
+#define PZ_NONSEQ_PATH_QMC_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+enum { PZ_QMC_LIGHT = 0, PZ_QMC_POINT = 1, PZ_QMC_BSDF = 3, PZ_QMC_ROULETTE = 6, PZ_QMC_N = 7 };
+
+struct pz_path_qmc {
+	uint64_t key;          /* the pixel's seed stream (pz_path_qmc_pixel) */
+	uint32_t index;        /* the path's index among the pixel's paths */
+	bool light_only;       /* only the first vertex's light choice is stratified (the
+	                        * others NAN: the tests' comparison, render.h) */
+};
+
+/* The pixel's key, from the render's seed and the pixel's index. */
+uint64_t pz_path_qmc_pixel(uint64_t seed, uint64_t pixel);
+
+/* Number k (PZ_QMC_*) of scene vertex v (0: the first) of the path, in [0, 1),
+ * or NAN where light_only leaves it to a random number. */
+double pz_path_qmc_number(const struct pz_path_qmc *q, int v, int k);
+
+#endif

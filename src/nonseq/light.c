@@ -608,10 +608,6 @@ int pz_light_sample_li(const struct pz_light *l, const double point[3], double w
 	return out->li > 0.0 ? 0 : -1;
 }
 
-bool pz_light_is_delta(const struct pz_light *l)
-{
-	return l->kind == PZ_LIGHT_POINT || l->kind == PZ_LIGHT_SPOT || l->kind == PZ_LIGHT_GONIO;
-}
 
 double pz_light_pick_weight(const struct pz_light *l, const double point[3], const double n[3])
 {
@@ -625,12 +621,13 @@ double pz_light_pick_weight(const struct pz_light *l, const double point[3], con
 	double cn = n ? pz_dot3(n, d) : 1.0;
 	if (!(cn > 0.0))
 		return 0.0;
-	double dist = sqrt(d2), g = (n ? cn / dist : 1.0) / (d2 * MM2);
+	/* one square root and one division: 1 / dist, then 1 / d2 from it */
+	double inv = 1.0 / sqrt(d2), g = (n ? cn * inv : 1.0) * (inv * inv) * (1.0 / MM2);
 	double back[3] = { -d[0], -d[1], -d[2] };   /* light -> point, length dist */
 	if (l->kind == PZ_LIGHT_GONIO) {
 		if (l->gonio.rotational) {
 			/* local z: the third column of rot (the axis) */
-			double z = (l->rot[2] * back[0] + l->rot[5] * back[1] + l->rot[8] * back[2]) / dist;
+			double z = (l->rot[2] * back[0] + l->rot[5] * back[1] + l->rot[8] * back[2]) * inv;
 			return l->i_v * pick_table_z_cd(l, z) * g;
 		}
 		double loc[3];
@@ -638,7 +635,7 @@ double pz_light_pick_weight(const struct pz_light *l, const double point[3], con
 		return l->i_v * pick_table_cd(l, loc) * g;
 	}
 	for (int k = 0; k < 3; k++)
-		back[k] /= dist;
+		back[k] *= inv;
 	return delta_intensity(l, back) * g;
 }
 

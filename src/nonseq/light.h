@@ -146,8 +146,12 @@ int pz_light_prepare(struct pz_light *l, char *why, size_t n);
 void pz_light_release(struct pz_light *l);
 
 /* A point, spot or gonio light (no area: reached only by next-event
- * estimation, never hit by a ray). */
-bool pz_light_is_delta(const struct pz_light *l);
+ * estimation, never hit by a ray). Inline: the light choice asks it of every
+ * lamp at every vertex. */
+static inline bool pz_light_is_delta(const struct pz_light *l)
+{
+	return l->kind == PZ_LIGHT_POINT || l->kind == PZ_LIGHT_SPOT || l->kind == PZ_LIGHT_GONIO;
+}
 
 /* Total spectral radiant flux (W/um) at wave_um. */
 double pz_light_power(const struct pz_light *l, double wave_um);

@@ -26,22 +26,12 @@ void pz_lt_splats_release(struct pz_lt_splats *s)
 	memset(s, 0, sizeof *s);
 }
 
-static bool is_delta(const struct pz_light *l)
-{
-	return l->kind == PZ_LIGHT_POINT || l->kind == PZ_LIGHT_SPOT || l->kind == PZ_LIGHT_GONIO;
-}
-
 bool pz_lt_needed(const struct pz_world *w)
 {
 	for (int i = 0; i < w->n_light; i++)
-		if (is_delta(&w->light[i]) || (w->model == PZ_MODEL_DEVICE && w->fx.ghosts))
+		if (pz_light_is_delta(&w->light[i]) || (w->model == PZ_MODEL_DEVICE && w->fx.ghosts))
 			return true;
 	return false;
-}
-
-static bool is_device_object(const struct pz_world *w, int obj)
-{
-	return obj >= 0 && obj < w->n_obj_map && !w->obj_scene[obj];
 }
 
 static int push(struct pz_lt_splats *out, int pix, int layer, double e, double wave,
@@ -182,7 +172,7 @@ static int device_photon(const struct pz_world *w, const double o0[3], const dou
 			st->segments++;
 			if (!pz_ns_intersect(w->sc, b.o, b.d, 0.0, INFINITY, &b.from, &h))
 				break;
-			if (!is_device_object(w, h.object))
+			if (!pz_world_is_device_object(w, h.object))
 				break;                       /* left for the scene: not F */
 			/* the unscattered part (a lens element's medium is flown below) */
 			if (!pz_world_medium_in_lens(w, b.med))
@@ -280,7 +270,7 @@ int pz_lt_image_photon(const struct pz_world *w, double wave, double inv_wpdf,
 {
 	for (int i = 0; i < w->n_light; i++) {
 		const struct pz_light *l = &w->light[i];
-		bool delta = is_delta(l);
+		bool delta = pz_light_is_delta(l);
 		double u[2] = { pz_path_rand(rng), pz_path_rand(rng) };
 		double ul[2] = { pz_path_rand(rng), pz_path_rand(rng) };
 		/* an area light's light-traced paths are ghosts (F, above): none

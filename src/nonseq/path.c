@@ -33,16 +33,11 @@ static int layer_of(int flags)
 	return PZ_LAYER_DIRECT;
 }
 
-static bool is_device_object(const struct pz_world *w, int obj)
-{
-	return obj >= 0 && obj < w->n_obj_map && !w->obj_scene[obj];
-}
-
 void pz_path_indices(const struct pz_world *w, const struct pz_ns_hit *h, double wave_um,
                      double *n1, double *n2)
 {
 	*n1 = *n2 = 1.0;
-	if (w->has_device && is_device_object(w, h->object)) {
+	if (w->has_device && pz_world_is_device_object(w, h->object)) {
 		int f = pz_device_face_of_object(&w->dev, h->object);
 		if (f >= 0) {
 			double a = pz_device_index(&w->dev, f, h->side, wave_um);
@@ -513,7 +508,7 @@ static int medium_after(const struct pz_world *w, const struct pz_ns_hit *h, boo
 
 int pz_path_medium_after(const struct pz_world *w, const struct pz_ns_hit *h, double n2)
 {
-	return medium_after(w, h, is_device_object(w, h->object), n2);
+	return medium_after(w, h, pz_world_is_device_object(w, h->object), n2);
 }
 
 #define MAX_BRANCH 16
@@ -637,7 +632,7 @@ void pz_path_trace_camera(const struct pz_world *w, const double o[3], const dou
 			}
 			if (!hit)
 				break;                      /* escaped: no environment light */
-			bool dev = is_device_object(w, h.object);
+			bool dev = pz_world_is_device_object(w, h.object);
 			bool first_scene = !dev && !(b.flags & EV_SCENE);
 			/* the stratified numbers of the camera path's scene vertices
 			 * (path.h): the reflected branches of a split draw their own */

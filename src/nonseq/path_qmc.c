@@ -58,14 +58,34 @@ static const unsigned char shuffle_seed[PZ_QMC_N] = { 0, 2, 2, 5, 7, 7, 10 };
 static const unsigned char scramble_seed[PZ_QMC_N] = { 1, 3, 4, 6, 8, 9, 11 };
 static const bool second[PZ_QMC_N] = { false, false, true, false, false, true, false };
 
-uint64_t pz_path_qmc_pixel(uint64_t seed, uint64_t pixel)
+static uint32_t hashed_seed(uint64_t key, int v, int j)
 {
-	return pz_rng_stream_key(seed, 0x7e7e000000000000ull | pixel);
+	return (uint32_t)(pz_rng_bits_at(key, (uint64_t)v * SEEDS_PER_VERTEX + (uint64_t)j) >> 32);
 }
 
+void pz_path_qmc_pixel(struct pz_path_qmc *q, uint64_t seed, uint64_t pixel)
+{
+	q->key = pz_rng_stream_key(seed, 0x7e7e000000000000ull | pixel);
+	for (int j = 0; j < SEEDS_PER_VERTEX; j++)
+		q->seed[j] = hashed_seed(q->key, 0, j);
+	for (int v = 1; v < PZ_QMC_CACHED_VERTS; v++) {
+		q->seed[SEEDS_PER_VERTEX + 2 * (v - 1)] = hashed_seed(q->key, v, shuffle_seed[PZ_QMC_ROULETTE]);
+		q->seed[SEEDS_PER_VERTEX + 2 * (v - 1) + 1] =
+			hashed_seed(q->key, v, scramble_seed[PZ_QMC_ROULETTE]);
+	}
+	q->index = 0;
+	q->light_only = false;
+}
+
+/* Seed j of vertex v: kept for the first vertex and the early roulettes. */
 static uint32_t seed_of(const struct pz_path_qmc *q, int v, int j)
 {
-	return (uint32_t)(pz_rng_bits_at(q->key, (uint64_t)v * SEEDS_PER_VERTEX + (uint64_t)j) >> 32);
+	if (v == 0)
+		return q->seed[j];
+	if (v < PZ_QMC_CACHED_VERTS && (j == shuffle_seed[PZ_QMC_ROULETTE] ||
+	                                 j == scramble_seed[PZ_QMC_ROULETTE]))
+		return q->seed[SEEDS_PER_VERTEX + 2 * (v - 1) + (j == scramble_seed[PZ_QMC_ROULETTE])];
+	return hashed_seed(q->key, v, j);
 }
 
 double pz_path_qmc_number(const struct pz_path_qmc *q, int v, int k)

@@ -38,15 +38,23 @@
 
 enum { PZ_QMC_LIGHT = 0, PZ_QMC_POINT = 1, PZ_QMC_BSDF = 3, PZ_QMC_ROULETTE = 6, PZ_QMC_N = 7 };
 
+/* The seeds a pixel keeps at hand: the first vertex's 12, then the
+ * roulette's 2 of each vertex up to PZ_QMC_CACHED_VERTS (later vertices hash
+ * theirs from key). */
+#define PZ_QMC_CACHED_VERTS 8
+#define PZ_QMC_SEEDS (12 + 2 * (PZ_QMC_CACHED_VERTS - 1))
+
 struct pz_path_qmc {
-	uint64_t key;          /* the pixel's seed stream (pz_path_qmc_pixel) */
+	uint64_t key;          /* the pixel's seed stream */
+	uint32_t seed[PZ_QMC_SEEDS];
 	uint32_t index;        /* the path's index among the pixel's paths */
 	bool light_only;       /* only the first vertex's light choice is stratified (the
 	                        * others NAN: the tests' comparison, render.h) */
 };
 
-/* The pixel's key, from the render's seed and the pixel's index. */
-uint64_t pz_path_qmc_pixel(uint64_t seed, uint64_t pixel);
+/* Set q up for a pixel, from the render's seed and the pixel's index: its key
+ * and seeds; index 0, light_only false. */
+void pz_path_qmc_pixel(struct pz_path_qmc *q, uint64_t seed, uint64_t pixel);
 
 /* Number k (PZ_QMC_*) of scene vertex v (0: the first) of the path, in [0, 1),
  * or NAN where light_only leaves it to a random number. */

@@ -288,7 +288,7 @@ static void cross_receivers(const struct fwd_job *j, const double o[3], const do
  * rule of world.h, as path.c applies it). */
 static int medium_after(const struct pz_world *w, const struct pz_ns_hit *h, double n2)
 {
-	bool dev = h->object >= 0 && h->object < w->n_obj_map && !w->obj_scene[h->object];
+	bool dev = pz_world_is_device_object(w, h->object);
 	int om = dev ? -1 : pz_world_object_medium(w, h->object);
 	if (om >= 0)
 		return h->side == PZ_NS_FRONT ? om : w->fill_medium;

@@ -259,8 +259,9 @@ static void run_tile(struct ctx *c, int tile)
 		for (int i = 0; i < c->nx; i++) {
 			uint64_t pix = (uint64_t)j * (uint64_t)c->nx + (uint64_t)i;
 			struct acc *A = &c->acc[pix];
-			struct pz_path_qmc qmc = { pz_path_qmc_pixel(c->o->seed, pix), 0,
-			                           c->o->first_vertex_random };
+			struct pz_path_qmc qmc;
+			pz_path_qmc_pixel(&qmc, c->o->seed, pix);
+			qmc.light_only = c->o->first_vertex_random;
 			for (uint64_t s = c->s0; s < c->s0 + c->ns; s++, k++) {
 				double e[NL * PZ_PATH_MAXW] = { 0 };
 				const double *wk = wave + k * (size_t)nw, *pk = ipdf + k * (size_t)nw;

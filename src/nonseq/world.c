@@ -539,6 +539,10 @@ int pz_world_commit(struct pz_world *w, struct pz_diag_list *dl)
 		}
 		for (int i = 0; i < w->n_light; i++)
 			w->light_cdf[i] = s > 0.0 ? w->light_cdf[i] / s : (i + 1.0) / w->n_light;
+		w->delta_share = 0.0;
+		for (int i = 0; i < w->n_light; i++)
+			if (pz_light_is_delta(&w->light[i]))
+				w->delta_share += pz_world_light_prob(w, i);
 	}
 	return 0;
 }
@@ -573,7 +577,7 @@ int pz_world_pick_light_at(const struct pz_world *w, const double x[3], const do
 {
 	if (w->n_light == 0 || w->n_light > PICK_AT_MAX)
 		return pz_world_pick_light(w, u, prob);
-	double e[PICK_AT_MAX], E = 0.0, D = 0.0;
+	double e[PICK_AT_MAX], E = 0.0, D = w->delta_share;
 	/* The estimate is unbiased as long as every lamp that can light x has a
 	 * probability > 0 there; the weights need not be exact, the nearer to
 	 * proportional the lower the noise. Point and spot lights weigh their
@@ -587,16 +591,14 @@ int pz_world_pick_light_at(const struct pz_world *w, const double x[3], const do
 	 * bias. */
 	for (int i = 0; i < w->n_light; i++) {
 		e[i] = pz_light_pick_weight(&w->light[i], x, n);
-		if (pz_light_is_delta(&w->light[i]))
-			D += pz_world_light_prob(w, i);
 		E += e[i];
 	}
 	if (!(E > 0.0))
 		return pz_world_pick_light(w, u, prob);
-	double c = 0.0, p = 0.0;
+	double c = 0.0, p = 0.0, DE = D / E;
 	int last = -1;
 	for (int i = 0; i < w->n_light; i++) {
-		double pi = pz_light_is_delta(&w->light[i]) ? D * e[i] / E : pz_world_light_prob(w, i);
+		double pi = pz_light_is_delta(&w->light[i]) ? DE * e[i] : pz_world_light_prob(w, i);
 		if (!(pi > 0.0))
 			continue;
 		last = i;

@@ -69,6 +69,7 @@ struct pz_world {
 	struct pz_light *light;       /* owned table (pz_light_release on each) */
 	int n_light, cap_light;
 	double *light_cdf;            /* light selection by luminous flux, n_light */
+	double delta_share;           /* the delta lights' share of that selection */
 	int *obj_light;               /* per scene object: the area light it is, or -1 */
 	int *obj_scene;               /* per scene object: 1 a scene object, 0 device/sensor */
 	int n_obj_map;
@@ -220,6 +221,12 @@ int pz_world_choose_methods(struct pz_world *w);
 bool pz_world_medium_dense(const struct pz_world *w, int k);
 /* The sentence saying which estimator medium k uses and why. */
 void pz_world_medium_report(const struct pz_world *w, int k, char *buf, size_t n);
+
+/* Object obj is part of the device or the sensor plate (not of the scene). */
+static inline bool pz_world_is_device_object(const struct pz_world *w, int obj)
+{
+	return obj >= 0 && obj < w->n_obj_map && !w->obj_scene[obj];
+}
 
 /* Pick a light for u in [0,1): its index and selection probability. -1 when none. */
 int pz_world_pick_light(const struct pz_world *w, double u, double *prob);

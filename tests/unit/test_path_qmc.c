@@ -10,15 +10,24 @@
 #include "nonseq/path.h"
 #include "nonseq/path_qmc.h"
 
+/* The stratified numbers of path i of pixel pix under seed. */
+static struct pz_path_qmc path_of(uint64_t seed, uint64_t pix, uint32_t i)
+{
+	struct pz_path_qmc q;
+	pz_path_qmc_pixel(&q, seed, pix);
+	q.index = i;
+	return q;
+}
+
 /* The numbers (k, k + 1) of vertex v for the first 2^m paths of a pixel put
  * exactly one point in every elementary interval of area 2^-m: a (0, m,
  * 2)-net in base 2. */
-static void assert_net(uint64_t key, int v, int k, int m)
+static void assert_net(uint64_t pix, int v, int k, int m)
 {
 	int n = 1 << m;
 	double u[256][2];
 	for (int i = 0; i < n; i++) {
-		struct pz_path_qmc q = { key, (uint32_t)i, false };
+		struct pz_path_qmc q = path_of(5, pix, (uint32_t)i);
 		u[i][0] = pz_path_qmc_number(&q, v, k);
 		u[i][1] = pz_path_qmc_number(&q, v, k + 1);
 		cr_assert(u[i][0] >= 0.0 && u[i][0] < 1.0 && u[i][1] >= 0.0 && u[i][1] < 1.0);
@@ -29,27 +38,27 @@ static void assert_net(uint64_t key, int v, int k, int m)
 		for (int i = 0; i < n; i++)
 			count[(int)(u[i][0] * nx) * ny + (int)(u[i][1] * ny)]++;
 		for (int c = 0; c < n; c++)
-			cr_assert_eq(count[c], 1, "key %llu, dims %d-%d, %d x %d cells: cell %d has %d",
-			             (unsigned long long)key, k, k + 1, nx, ny, c, count[c]);
+			cr_assert_eq(count[c], 1, "pixel %llu, dims %d-%d, %d x %d cells: cell %d has %d",
+			             (unsigned long long)pix, k, k + 1, nx, ny, c, count[c]);
 	}
 }
 
 Test(path_qmc, first_vertex_pairs_are_nets)
 {
 	for (uint64_t pix = 0; pix < 20; pix++) {
-		uint64_t key = pz_path_qmc_pixel(5, pix);
-		assert_net(key, 0, PZ_QMC_POINT, 6);
-		assert_net(key, 0, PZ_QMC_BSDF + 1, 8);
+		assert_net(pix, 0, PZ_QMC_POINT, 6);
+		assert_net(pix, 0, PZ_QMC_BSDF + 1, 8);
 	}
 }
 
 Test(path_qmc, roulette_is_stratified_at_every_vertex)
 {
-	/* the first 64 paths of a pixel: one roulette number in each 1/64 */
-	for (int v = 0; v < 8; v++) {
+	/* the first 64 paths of a pixel: one roulette number in each 1/64, at the
+	 * vertices whose seeds the pixel keeps and past them */
+	for (int v = 0; v < PZ_QMC_CACHED_VERTS + 3; v++) {
 		int count[64] = { 0 };
 		for (uint32_t i = 0; i < 64; i++) {
-			struct pz_path_qmc q = { pz_path_qmc_pixel(9, 123), i, false };
+			struct pz_path_qmc q = path_of(9, 123, i);
 			double u = pz_path_qmc_number(&q, v, PZ_QMC_ROULETTE);
 			cr_assert(u >= 0.0 && u < 1.0, "vertex %d: %g", v, u);
 			count[(int)(u * 64)]++;
@@ -61,7 +70,7 @@ Test(path_qmc, roulette_is_stratified_at_every_vertex)
 
 Test(path_qmc, what_is_left_to_random_numbers)
 {
-	struct pz_path_qmc q = { pz_path_qmc_pixel(1, 7), 3, false };
+	struct pz_path_qmc q = path_of(1, 7, 3);
 	for (int k = 0; k < PZ_QMC_N; k++) {
 		cr_assert(isfinite(pz_path_qmc_number(&q, 0, k)), "vertex 0, number %d", k);
 		for (int v = 1; v < 5; v++)
@@ -90,7 +99,7 @@ Test(path_qmc, uniform_over_pixels)
 		double s = 0.0, s2 = 0.0;
 		int quarter[4] = { 0 };
 		for (int p = 0; p < n; p++) {
-			struct pz_path_qmc q = { pz_path_qmc_pixel(3, (uint64_t)p), 0, false };
+			struct pz_path_qmc q = path_of(3, (uint64_t)p, 0);
 			double u = pz_path_qmc_number(&q, dims[d][0], dims[d][1]);
 			s += u;
 			s2 += u * u;
@@ -111,8 +120,7 @@ Test(path_qmc, pixels_are_scrambled_apart)
 	/* two pixels' first vertex numbers for the same path index differ */
 	int same = 0;
 	for (uint32_t i = 0; i < 64; i++) {
-		struct pz_path_qmc a = { pz_path_qmc_pixel(1, 10), i, false };
-		struct pz_path_qmc b = { pz_path_qmc_pixel(1, 11), i, false };
+		struct pz_path_qmc a = path_of(1, 10, i), b = path_of(1, 11, i);
 		same += pz_path_qmc_number(&a, 0, PZ_QMC_BSDF) == pz_path_qmc_number(&b, 0, PZ_QMC_BSDF);
 	}
 	cr_assert_eq(same, 0);

@@ -40,9 +40,10 @@
 ** (the wall clock of a shared machine is also printed); the RMSE of a seed
 ** does not depend on the load, so the runs differ in their times only.
 **
-** The first scene vertex's numbers are stratified over a pixel's samples in
-** every mode (render.h); FIRST=random makes them random but for the light
-** choice, as before that stratification (the reference stays the cached one).
+** The first scene vertex's numbers and every vertex's roulette are
+** stratified over a pixel's samples in every mode (render.h, path_qmc.h);
+** FIRST=random makes them random but for the first light choice, as before
+** that stratification (the reference stays the cached one).
 **
 ** Wavelengths: each sample carries the scene's render.wavelengths (4 in the
 ** room and the wall), stratified over the spectrum; through a real lens each

@@ -608,7 +608,6 @@ int pz_light_sample_li(const struct pz_light *l, const double point[3], double w
 	return out->li > 0.0 ? 0 : -1;
 }
 
-
 double pz_light_pick_weight(const struct pz_light *l, const double point[3], const double n[3])
 {
 	if (!pz_light_is_delta(l))

@@ -333,7 +333,8 @@ static void run_chunk(struct ctx *c, int idx)
 	for (int p = 0; p < co->photons; p++) {
 		double uw = radical_inverse(2, (uint64_t)p) + rot, pdf;
 		double wave = pz_spectrum_sample_wave(uw >= 1.0 ? uw - 1.0 : uw, &pdf);
-		struct pz_path_rng rng = { .seed = c->o->seed, .stream = (1ull << 63) | (id << 24) | (uint64_t)p };
+		struct pz_path_rng rng = { .seed = c->o->seed,
+		                           .stream = (1ull << 63) | (id << 24) | (uint64_t)p };
 		if (pz_lt_image_photon(w, wave, pdf > 0.0 ? 1.0 / pdf : 0.0, &rng, &co->splats, &co->st))
 			co->failed = 1;
 	}
@@ -349,7 +350,8 @@ static void run_chunk(struct ctx *c, int idx)
 			unit = PZ_KM * pz_cie_y(wave) / pdf;
 		else
 			unit = 1.0 / pdf;
-		struct pz_path_rng rng = { .seed = c->o->seed, .stream = (3ull << 62) | (id << 24) | (uint64_t)p };
+		struct pz_path_rng rng = { .seed = c->o->seed,
+		                           .stream = (3ull << 62) | (id << 24) | (uint64_t)p };
 		pz_lt_flux_photon(w, wave, unit, &rng, &co->flux, &co->st);
 	}
 }

@@ -490,6 +490,34 @@ static double abg_bsdf(const struct pz_material *m, double r)
 	return m->abg_a / (m->abg_b + pow(r, m->abg_g));
 }
 
+/* pz_material_sample for a Lambert material: the same event choice and
+ * direction (the same numbers) without the refraction and split of the
+ * general path, which a Lambert face does not need. */
+static int lambert_sample(const struct pz_material *m, const double wi[3], const double n[3],
+                          const double u[3], struct pz_bsdf_sample *s)
+{
+	double c = -pz_dot3(wi, n);
+	if (!(fabs(c) > 0.0))
+		return -1;   /* in the face's plane (or NaN), as incidence() refuses it */
+	double keep = m->r + m->t;
+	if (!(keep > 0.0))
+		return 0;
+	bool refl = u[0] * keep < m->r || m->t <= 0.0;
+	double sg = (c > 0.0 ? 1.0 : -1.0) * (refl ? 1.0 : -1.0), z[3];
+	for (int k = 0; k < 3; k++)
+		z[k] = sg * n[k];
+	s->event = refl ? PZ_EV_DIFF_R : PZ_EV_DIFF_T;
+	cosine_dir(z, u[1], u[2], s->wo);
+	double cw = fabs(pz_dot3(s->wo, z));
+	s->pdf = (refl ? m->r : m->t) / keep * cw / M_PI;
+	s->weight = keep;      /* (rho / pi) c / (prob c / pi) */
+	if (!(cw > 0.0)) {
+		s->event = PZ_EV_ABSORB;
+		s->weight = 0.0;
+	}
+	return 0;
+}
+
 int pz_material_sample(const struct pz_material *m, const double wi[3], const double n[3],
                        double n1, double n2, double wave_um, const double u[3],
                        struct pz_bsdf_sample *s)
@@ -497,6 +525,8 @@ int pz_material_sample(const struct pz_material *m, const double wi[3], const do
 	struct incid g;
 	memset(s, 0, sizeof *s);
 	s->event = PZ_EV_ABSORB;
+	if (m->kind == PZ_MAT_LAMBERT)
+		return lambert_sample(m, wi, n, u, s);
 	if (incidence(wi, n, n1, n2, &g) != 0)
 		return -1;
 	struct pz_split f;

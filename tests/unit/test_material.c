@@ -271,6 +271,12 @@ Test(material, lambert)
 	double mean = s1 / N, se = sqrt((s2 / N - mean * mean) / N);
 	cr_assert(fabs(mean - 0.3) < 4 * se, "%.5f +- %.1e", mean, se);
 	cr_assert_float_eq(ps / N, p, 0.01);
+	/* a ray in the face's plane, or not a number, is refused */
+	const double along[3] = { 1, 0, 0 }, nan3[3] = { NAN, 0, 0 }, u[3] = { 0.5, 0.5, 0.5 };
+	struct pz_bsdf_sample s;
+	cr_assert_eq(pz_material_sample(&m, along, nrm, 1.0, 1.0, 0.55, u, &s), -1);
+	cr_assert_eq(s.event, PZ_EV_ABSORB);
+	cr_assert_eq(pz_material_sample(&m, nan3, nrm, 1.0, 1.0, 0.55, u, &s), -1);
 }
 
 /* Reciprocity f(wi, wo) = f(-wo, -wi) for the reflecting lobes (eval returns

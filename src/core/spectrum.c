@@ -626,16 +626,13 @@ void pz_spectrum_init(struct pz_spectrum *s, enum pz_spectrum_kind kind)
 	memset(s, 0, sizeof *s);
 	s->kind = kind;
 	if (kind == PZ_SPECTRUM_BLACKBODY)
-		pz_spectrum_init_blackbody(s, 6500.0);
+		s->temp_k = 6500.0;
 }
 
 void pz_spectrum_init_blackbody(struct pz_spectrum *s, double temp_k)
 {
-	memset(s, 0, sizeof *s);
-	s->kind = PZ_SPECTRUM_BLACKBODY;
+	pz_spectrum_init(s, PZ_SPECTRUM_BLACKBODY);
 	s->temp_k = temp_k;
-	double p = pz_planck(0.560, temp_k);
-	s->bb_scale = p > 0.0 ? 1.0 / p : 0.0;
 }
 
 void pz_spectrum_init_table(struct pz_spectrum *s, const double *wave_um, const double *value,
@@ -699,8 +696,6 @@ double pz_spectrum_eval(const struct pz_spectrum *s, double wave_um)
 	case PZ_SPECTRUM_A:
 		return illuminant_a(wave_um);
 	case PZ_SPECTRUM_BLACKBODY:
-		if (s->bb_scale > 0.0)
-			return pz_planck(wave_um, s->temp_k) * s->bb_scale;
 		return pz_planck(wave_um, s->temp_k) / pz_planck(0.560, s->temp_k);
 	case PZ_SPECTRUM_TABLE:
 		return table_eval(s, wave_um);

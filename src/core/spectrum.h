@@ -43,8 +43,6 @@ enum pz_spectrum_kind {
 struct pz_spectrum {
 	enum pz_spectrum_kind kind;
 	double temp_k;           /* PZ_SPECTRUM_BLACKBODY */
-	double bb_scale;         /* 1 / pz_planck(0.560, temp_k), set with temp_k by the init
-	                          * functions (0: computed when evaluated) */
 	const double *wave_um;   /* PZ_SPECTRUM_TABLE */
 	const double *value;
 	size_t n;

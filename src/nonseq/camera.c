@@ -387,14 +387,15 @@ static int narrow_bands(struct pz_camera *c)
 				p.qx[l * NC + i] = (bx[0] + (i + 0.5) * cw) / u;
 				p.qy[l * NC + i] = (bx[2] + l * h) / u;
 			}
-		if (cw > 0.0)
+		if (cw > 0.0) {
 			probe_band(c, &p, k);
-		for (int l = 0; l < NL && cw > 0.0; l++)
-			for (int i = 0; i < NC; i++)
-				if (p.any[l * NC + i]) {
-					lo[l] = fmin(lo[l], p.qx[l * NC + i] * u);
-					hi[l] = fmax(hi[l], p.qx[l * NC + i] * u);
-				}
+			for (int l = 0; l < NL; l++)
+				for (int i = 0; i < NC; i++)
+					if (p.any[l * NC + i]) {
+						lo[l] = fmin(lo[l], p.qx[l * NC + i] * u);
+						hi[l] = fmax(hi[l], p.qx[l * NC + i] * u);
+					}
+		}
 		double (*row)[2] = c->row[k];
 		for (int j = 0; j < PZ_CAMERA_ROWS; j++) {
 			double a = fmin(lo[j], lo[j + 1]), z = fmax(hi[j], hi[j + 1]);

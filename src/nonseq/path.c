@@ -94,7 +94,6 @@ struct branch {
 /* A path stops after this many medium events whatever its weight (a guard). */
 #define MAX_VOL_EVENTS 100000L
 
-
 /*
 ** The in-scatter from the delta light l (picked with probability ps) along the
 ** segment o + t d, 0 <= t < tseg, in a medium of coefficients mc: the
@@ -687,7 +686,8 @@ void pz_path_trace_camera(const struct pz_world *w, const double o[3], const dou
 				bool sided = !(m->kind == PZ_MAT_LAMBERT && m->t > 0.0);
 				int l = dev ? pz_world_pick_light(w, ul, &ps)
 				            : pz_world_pick_light_at(w, h.p, sided ? na : NULL, ul, &ps);
-				double u[2] = { qmc_u(qmc, qv, PZ_QMC_POINT, rng), qmc_u(qmc, qv, PZ_QMC_POINT + 1, rng) };
+				double u[2] = { qmc_u(qmc, qv, PZ_QMC_POINT, rng),
+				                qmc_u(qmc, qv, PZ_QMC_POINT + 1, rng) };
 				struct pz_light_li s;
 				if (l >= 0 && pz_light_sample_li(&w->light[l], h.p, wave_um, u, &s) == 0 &&
 				    s.li > 0.0 && !(dev && s.delta)) {
@@ -734,7 +734,8 @@ void pz_path_trace_camera(const struct pz_world *w, const double o[3], const dou
 				}
 			}
 			/* Continue: split the first specular device events, else sample one */
-			double u3[3] = { qmc_u(qmc, qv, PZ_QMC_BSDF, rng), qmc_u(qmc, qv, PZ_QMC_BSDF + 1, rng),
+			double u3[3] = { qmc_u(qmc, qv, PZ_QMC_BSDF, rng),
+			                 qmc_u(qmc, qv, PZ_QMC_BSDF + 1, rng),
 			                 qmc_u(qmc, qv, PZ_QMC_BSDF + 2, rng) };
 			struct pz_bsdf_sample s;
 			bool split = false;

@@ -41,8 +41,8 @@ enum pz_layer { PZ_LAYER_DIRECT = 0, PZ_LAYER_GHOST, PZ_LAYER_SCATTER, PZ_LAYER_
 
 /* Counter-based random numbers of one path: (seed, stream) fixed per camera
  * sample, index counting dimensions; number k is pz_rng_uniform(seed, stream,
- * k). key and keyed are the stream's key, made on the first draw (a new rng is
- * { seed, stream, 0 }, the rest zero). */
+ * k). key and keyed are the stream's key, made on the first draw (a new rng
+ * is { .seed = ..., .stream = ... }, the rest zero). */
 struct pz_path_rng {
 	uint64_t seed, stream, index;
 	uint64_t key;

@@ -49,29 +49,35 @@ static uint32_t sobol2(uint32_t i)
 	return r;
 }
 
-/* Per vertex 12 seeds: per group an index shuffle, per dimension a scramble.
+/* Per vertex PZ_QMC_SEEDS_PER_VERTEX seeds: per group an index shuffle, per dimension a scramble.
  * For dimension k: the seed of its group's shuffle, of its own scramble, and
  * whether it is a pair's second number (Sobol) rather than the first (the
  * radical inverse). */
-enum { SEEDS_PER_VERTEX = 12 };
 static const unsigned char shuffle_seed[PZ_QMC_N] = { 0, 2, 2, 5, 7, 7, 10 };
 static const unsigned char scramble_seed[PZ_QMC_N] = { 1, 3, 4, 6, 8, 9, 11 };
 static const bool second[PZ_QMC_N] = { false, false, true, false, false, true, false };
 
 static uint32_t hashed_seed(uint64_t key, int v, int j)
 {
-	return (uint32_t)(pz_rng_bits_at(key, (uint64_t)v * SEEDS_PER_VERTEX + (uint64_t)j) >> 32);
+	uint64_t at = (uint64_t)v * PZ_QMC_SEEDS_PER_VERTEX + (uint64_t)j;
+	return (uint32_t)(pz_rng_bits_at(key, at) >> 32);
+}
+
+/* Where the pixel keeps the roulette's seed (shuffle or scramble) of vertex
+ * 1 <= v < PZ_QMC_CACHED_VERTS: after the first vertex's, two a vertex. */
+static int roulette_slot(int v, bool scramble)
+{
+	return PZ_QMC_SEEDS_PER_VERTEX + 2 * (v - 1) + (scramble ? 1 : 0);
 }
 
 void pz_path_qmc_pixel(struct pz_path_qmc *q, uint64_t seed, uint64_t pixel)
 {
 	q->key = pz_rng_stream_key(seed, 0x7e7e000000000000ull | pixel);
-	for (int j = 0; j < SEEDS_PER_VERTEX; j++)
+	for (int j = 0; j < PZ_QMC_SEEDS_PER_VERTEX; j++)
 		q->seed[j] = hashed_seed(q->key, 0, j);
 	for (int v = 1; v < PZ_QMC_CACHED_VERTS; v++) {
-		q->seed[SEEDS_PER_VERTEX + 2 * (v - 1)] = hashed_seed(q->key, v, shuffle_seed[PZ_QMC_ROULETTE]);
-		q->seed[SEEDS_PER_VERTEX + 2 * (v - 1) + 1] =
-			hashed_seed(q->key, v, scramble_seed[PZ_QMC_ROULETTE]);
+		q->seed[roulette_slot(v, false)] = hashed_seed(q->key, v, shuffle_seed[PZ_QMC_ROULETTE]);
+		q->seed[roulette_slot(v, true)] = hashed_seed(q->key, v, scramble_seed[PZ_QMC_ROULETTE]);
 	}
 	q->index = 0;
 	q->light_only = false;
@@ -82,9 +88,9 @@ static uint32_t seed_of(const struct pz_path_qmc *q, int v, int j)
 {
 	if (v == 0)
 		return q->seed[j];
-	if (v < PZ_QMC_CACHED_VERTS && (j == shuffle_seed[PZ_QMC_ROULETTE] ||
-	                                 j == scramble_seed[PZ_QMC_ROULETTE]))
-		return q->seed[SEEDS_PER_VERTEX + 2 * (v - 1) + (j == scramble_seed[PZ_QMC_ROULETTE])];
+	bool shuffle = j == shuffle_seed[PZ_QMC_ROULETTE], scramble = j == scramble_seed[PZ_QMC_ROULETTE];
+	if (v < PZ_QMC_CACHED_VERTS && (shuffle || scramble))
+		return q->seed[roulette_slot(v, scramble)];
 	return hashed_seed(q->key, v, j);
 }
 

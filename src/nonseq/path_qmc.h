@@ -41,8 +41,9 @@ enum { PZ_QMC_LIGHT = 0, PZ_QMC_POINT = 1, PZ_QMC_BSDF = 3, PZ_QMC_ROULETTE = 6,
 /* The seeds a pixel keeps at hand: the first vertex's 12, then the
  * roulette's 2 of each vertex up to PZ_QMC_CACHED_VERTS (later vertices hash
  * theirs from key). */
+#define PZ_QMC_SEEDS_PER_VERTEX 12
 #define PZ_QMC_CACHED_VERTS 8
-#define PZ_QMC_SEEDS (12 + 2 * (PZ_QMC_CACHED_VERTS - 1))
+#define PZ_QMC_SEEDS (PZ_QMC_SEEDS_PER_VERTEX + 2 * (PZ_QMC_CACHED_VERTS - 1))
 
 struct pz_path_qmc {
 	uint64_t key;          /* the pixel's seed stream */

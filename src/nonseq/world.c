@@ -577,7 +577,7 @@ int pz_world_pick_light_at(const struct pz_world *w, const double x[3], const do
 {
 	if (w->n_light == 0 || w->n_light > PICK_AT_MAX)
 		return pz_world_pick_light(w, u, prob);
-	double e[PICK_AT_MAX], E = 0.0, D = w->delta_share;
+	double e[PICK_AT_MAX], E = 0.0;
 	/* The estimate is unbiased as long as every lamp that can light x has a
 	 * probability > 0 there; the weights need not be exact, the nearer to
 	 * proportional the lower the noise. Point and spot lights weigh their
@@ -595,7 +595,7 @@ int pz_world_pick_light_at(const struct pz_world *w, const double x[3], const do
 	}
 	if (!(E > 0.0))
 		return pz_world_pick_light(w, u, prob);
-	double c = 0.0, p = 0.0, DE = D / E;
+	double c = 0.0, p = 0.0, DE = w->delta_share / E;
 	int last = -1;
 	for (int i = 0; i < w->n_light; i++) {
 		double pi = pz_light_is_delta(&w->light[i]) ? DE * e[i] : pz_world_light_prob(w, i);

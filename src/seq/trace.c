@@ -347,6 +347,22 @@ struct chunk {
 	int kend[CHUNK];
 };
 
+/* The aperture test at the hit (hx, hy) of surface s (sf) for ray i: a
+ * blocked ray is marked vignetted there (if nothing stopped it before);
+ * true when it must stop (the trace does not keep vignetted rays). */
+static bool vignetted(const struct pz_surface *sf, int s, const struct pz_trace_opts *o,
+                      struct chunk *c, int i, double hx, double hy)
+{
+	if ((sf->aper.kind == PZ_APER_NONE && !o->clip_semi_diam) ||
+	    !pz_aperture_blocks(sf, hx, hy, o->clip_semi_diam))
+		return false;
+	if (c->status[i] == PZ_RAY_OK) {
+		c->status[i] = PZ_RAY_VIGNETTED;
+		c->fsurf[i] = s;
+	}
+	return !o->keep_vignetted;
+}
+
 /*
 ** One ray through one step (the general case): change frame, intersect
 ** (surface.h), test the aperture, change the direction. A ray that stops is
@@ -376,16 +392,9 @@ static void step_general(const struct pz_trace_sys *sys, const struct pz_path_st
 		goto stop;
 	}
 	/* Aperture */
-	if ((sf->aper.kind != PZ_APER_NONE || o->clip_semi_diam) &&
-	    pz_aperture_blocks(sf, h[0], h[1], o->clip_semi_diam)) {
-		if (c->status[i] == PZ_RAY_OK) {
-			c->status[i] = PZ_RAY_VIGNETTED;
-			c->fsurf[i] = s;
-		}
-		if (!o->keep_vignetted) {
-			fail = PZ_RAY_VIGNETTED;
-			goto stop;
-		}
+	if (vignetted(sf, s, o, c, i, h[0], h[1])) {
+		fail = PZ_RAY_VIGNETTED;
+		goto stop;
 	}
 	p[0] = h[0]; p[1] = h[1]; p[2] = h[2];
 	/* Refract, reflect or bend */
@@ -438,7 +447,6 @@ static void step_sphere(const struct pz_trace_sys *sys, const struct pz_path_ste
 	double c = sys->geom[st->surf].c, oz = st->off[2];
 	bool refr = st->kind == PZ_STEP_REFRACT;
 	const struct pz_surface *sf = &sys->lens->surf[st->surf];
-	bool aper = sf->aper.kind != PZ_APER_NONE || o->clip_semi_diam;
 	for (int i = 0; i < cnt; i++) {
 		if (ch->dead[i])
 			continue;
@@ -457,15 +465,9 @@ static void step_sphere(const struct pz_trace_sys *sys, const struct pz_path_ste
 		}
 		ch->x[i] = hx; ch->y[i] = hy; ch->z[i] = hz;
 		ch->kend[i] = k;
-		if (aper && pz_aperture_blocks(sf, hx, hy, o->clip_semi_diam)) {
-			if (ch->status[i] == PZ_RAY_OK) {
-				ch->status[i] = PZ_RAY_VIGNETTED;
-				ch->fsurf[i] = st->surf;
-			}
-			if (!o->keep_vignetted) {
-				ch->dead[i] = true;
-				continue;
-			}
+		if (vignetted(sf, st->surf, o, ch, i, hx, hy)) {
+			ch->dead[i] = true;
+			continue;
 		}
 		if (!refr)
 			continue;

@@ -48,8 +48,8 @@
 ** Wavelengths: each sample carries the scene's render.wavelengths (4 in the
 ** room and the wall), stratified over the spectrum; through a real lens each
 ** has its own camera ray (sensor point, pupil sample) and path (render.c), so
-** a sample costs that many paths in every mode. WAVES overrides it (1: a single wavelength per path,
-** whose spectral noise is the same in every mode).
+** a sample costs that many paths in every mode. WAVES overrides it (1: a
+** single wavelength per path, whose spectral noise is the same in every mode).
 **
 ** Usage: build/bench-render [SCENE] [NX] [MAX_SPP] [RUNS] [REF_SPP] [FIRST] [WAVES]
 */

@@ -730,12 +730,19 @@ double pz_ies_intensity(const struct pz_ies *ies, double theta_deg, double phi_d
 	return (1 - s) * ((1 - t) * g0[i] + t * g0[i + 1]) + s * ((1 - t) * g1[i] + t * g1[i + 1]);
 }
 
-/* The angles of the unit direction d (|d| = 1, so sqrt cannot overflow); a
+/* The angles of the direction d (|d| about 1, so sqrt cannot overflow); a
  * rotationally symmetric table has no need of phi (0). */
 static void dir_angles(const struct pz_ies *ies, const double d[3], double *theta_deg,
                        double *phi_deg)
 {
-	*theta_deg = atan2(sqrt(d[0] * d[0] + d[1] * d[1]), -d[2]) / DEG;
+	/* a unit vector (the renderer's, to rounding) takes acos, a third of the
+	 * time of atan2 and its square root; its error near the poles, about
+	 * 1e-8 rad, is far below the table's resolution */
+	double h2 = d[0] * d[0] + d[1] * d[1], r2 = h2 + d[2] * d[2];
+	if (fabs(r2 - 1.0) < 1e-12)
+		*theta_deg = acos(fmin(fmax(-d[2], -1.0), 1.0)) / DEG;
+	else
+		*theta_deg = atan2(sqrt(h2), -d[2]) / DEG;
 	*phi_deg = 0.0;
 	if (ies->symmetry != PZ_IES_ROTATIONAL && (d[0] != 0 || d[1] != 0)) {
 		double p = atan2(d[1], d[0]) / DEG;

@@ -608,7 +608,7 @@ int pz_light_sample_li(const struct pz_light *l, const double point[3], double w
 	return out->li > 0.0 ? 0 : -1;
 }
 
-double pz_light_pick_weight(const struct pz_light *l, const double point[3], const double n[3])
+static inline double pick_weight(const struct pz_light *l, const double point[3], const double n[3])
 {
 	if (!pz_light_is_delta(l))
 		return 0.0;
@@ -636,6 +636,22 @@ double pz_light_pick_weight(const struct pz_light *l, const double point[3], con
 	for (int k = 0; k < 3; k++)
 		back[k] *= inv;
 	return delta_intensity(l, back) * g;
+}
+
+double pz_light_pick_weight(const struct pz_light *l, const double point[3], const double n[3])
+{
+	return pick_weight(l, point, n);
+}
+
+double pz_light_pick_weights(const struct pz_light *l, int n_light, const double point[3],
+                             const double n[3], double *e)
+{
+	double sum = 0.0;
+	for (int i = 0; i < n_light; i++) {
+		e[i] = pick_weight(&l[i], point, n);
+		sum += e[i];
+	}
+	return sum;
 }
 
 double pz_light_pdf_li(const struct pz_light *l, const double point[3], const double y[3],

@@ -193,6 +193,10 @@ int pz_light_sample_li(const struct pz_light *l, const double point[3], double w
 ** of zero scale. Cheap: no trigonometry, no table search, one square root.
 */
 double pz_light_pick_weight(const struct pz_light *l, const double point[3], const double n[3]);
+/* The weights of lights l[0 .. n_light - 1] at point into e, and their sum:
+ * the loop of pz_world_pick_light_at in one call. */
+double pz_light_pick_weights(const struct pz_light *l, int n_light, const double point[3],
+                             const double n[3], double *e);
 
 /* Density (sr^-1 at point) with which pz_light_sample_li would pick the light
  * point y (mm), for MIS with a BSDF-sampled ray from point that hit the light

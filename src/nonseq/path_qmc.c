@@ -4,6 +4,7 @@
 #include "path_qmc.h"
 
 #include <math.h>
+#include <pthread.h>
 
 #include "../core/rng.h"
 
@@ -39,14 +40,32 @@ static uint32_t owen(uint32_t v, uint32_t seed)
  * generator matrix is Pascal's triangle mod 2 (the direction numbers 1/2,
  * 3/4, 5/8, 15/16, ...), so that with the radical inverse as the first it
  * is a (0, 2)-sequence in base 2: any 2^k consecutive points from a multiple
- * of 2^k put one point in each elementary interval of area 2^-k. */
+ * of 2^k put one point in each elementary interval of area 2^-k. The map is
+ * linear over GF(2), so it is the xor of one table entry per byte of i (the
+ * shuffled index has all 32 bits: a loop over them took 32 steps). */
+static uint32_t sobol2_byte[4][256];
+static pthread_once_t sobol2_once = PTHREAD_ONCE_INIT;
+
+static void sobol2_init(void)
+{
+	uint32_t v[32];
+	v[0] = 1u << 31;
+	for (int j = 1; j < 32; j++)
+		v[j] = v[j - 1] ^ (v[j - 1] >> 1);
+	for (int b = 0; b < 4; b++)
+		for (int x = 0; x < 256; x++) {
+			uint32_t r = 0;
+			for (int j = 0; j < 8; j++)
+				if (x >> j & 1)
+					r ^= v[8 * b + j];
+			sobol2_byte[b][x] = r;
+		}
+}
+
 static uint32_t sobol2(uint32_t i)
 {
-	uint32_t v = 1u << 31, r = 0;
-	for (; i; i >>= 1, v ^= v >> 1)
-		if (i & 1u)
-			r ^= v;
-	return r;
+	return sobol2_byte[0][i & 0xff] ^ sobol2_byte[1][i >> 8 & 0xff] ^
+	       sobol2_byte[2][i >> 16 & 0xff] ^ sobol2_byte[3][i >> 24];
 }
 
 /* Per vertex PZ_QMC_SEEDS_PER_VERTEX seeds: per group an index shuffle, per dimension a scramble.
@@ -72,6 +91,7 @@ static int roulette_slot(int v, bool scramble)
 
 void pz_path_qmc_pixel(struct pz_path_qmc *q, uint64_t seed, uint64_t pixel)
 {
+	pthread_once(&sobol2_once, sobol2_init);
 	q->key = pz_rng_stream_key(seed, 0x7e7e000000000000ull | pixel);
 	for (int j = 0; j < PZ_QMC_SEEDS_PER_VERTEX; j++)
 		q->seed[j] = hashed_seed(q->key, 0, j);

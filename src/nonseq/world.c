@@ -577,7 +577,7 @@ int pz_world_pick_light_at(const struct pz_world *w, const double x[3], const do
 {
 	if (w->n_light == 0 || w->n_light > PICK_AT_MAX)
 		return pz_world_pick_light(w, u, prob);
-	double e[PICK_AT_MAX], E = 0.0;
+	double e[PICK_AT_MAX], E;
 	/* The estimate is unbiased as long as every lamp that can light x has a
 	 * probability > 0 there; the weights need not be exact, the nearer to
 	 * proportional the lower the noise. Point and spot lights weigh their
@@ -589,10 +589,7 @@ int pz_world_pick_light_at(const struct pz_world *w, const double x[3], const do
 	 * lamp either. So no defensive share is needed: a table value below the
 	 * exact intensity (a peak between its lattice points) costs noise, not
 	 * bias. */
-	for (int i = 0; i < w->n_light; i++) {
-		e[i] = pz_light_pick_weight(&w->light[i], x, n);
-		E += e[i];
-	}
+	E = pz_light_pick_weights(w->light, w->n_light, x, n, e);
 	if (!(E > 0.0))
 		return pz_world_pick_light(w, u, prob);
 	double c = 0.0, p = 0.0, DE = w->delta_share / E;

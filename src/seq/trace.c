@@ -353,9 +353,14 @@ struct chunk {
 static bool vignetted(const struct pz_surface *sf, int s, const struct pz_trace_opts *o,
                       struct chunk *c, int i, double hx, double hy)
 {
-	if ((sf->aper.kind == PZ_APER_NONE && !o->clip_semi_diam) ||
-	    !pz_aperture_blocks(sf, hx, hy, o->clip_semi_diam))
+	if (sf->aper.kind == PZ_APER_NONE) {
+		/* the semi-diameter's test of pz_aperture_blocks, without the call */
+		if (!o->clip_semi_diam || !(sf->semi_diam > 0.0) ||
+		    !(hx * hx + hy * hy > sf->semi_diam * sf->semi_diam * (1.0 + PZ_APERTURE_SD_SLACK)))
+			return false;
+	} else if (!pz_aperture_blocks(sf, hx, hy, o->clip_semi_diam)) {
 		return false;
+	}
 	if (c->status[i] == PZ_RAY_OK) {
 		c->status[i] = PZ_RAY_VIGNETTED;
 		c->fsurf[i] = s;
@@ -493,15 +498,29 @@ static void step_sphere(const struct pz_trace_sys *sys, const struct pz_path_ste
 	}
 }
 
+/* Whether step st takes step_sphere: a sphere or plane, only shifted, refracting or dummy. */
+static bool fast_step(const struct pz_trace_sys *sys, const struct pz_path_step *st)
+{
+	const struct pz_surf_geom *g = &sys->geom[st->surf];
+	return st->shift_only && g->type == PZ_SURF_STANDARD && g->k == 0.0 &&
+	       (st->kind == PZ_STEP_REFRACT || st->kind == PZ_STEP_DUMMY);
+}
+
 /* Trace rays [lo, hi) of b, CHUNK at a time. */
 static void trace_range(const struct pz_trace_sys *sys, const struct pz_ray_path *path,
                         const struct pz_trace_opts *o, struct pz_ray_batch *b, size_t lo, size_t hi)
 {
 	struct chunk ch;
 	size_t nw = (size_t)sys->n_waves;
-	double mu_stack[16], *mu_tab = mu_stack;
-	if (nw > 16) {
-		mu_tab = pz_malloc(nw * sizeof *mu_tab);   /* NULL: every step the general way */
+	/* n1 / n2 of each fast step at each wavelength, once for all the chunks
+	 * (per chunk, the divisions were a fifth of a camera batch's trace) */
+	double *mu = pz_malloc((size_t)path->n * nw * sizeof *mu);   /* NULL: the general way */
+	for (int k = 0; mu && k < path->n; k++) {
+		const struct pz_path_step *st = &path->step[k];
+		if (fast_step(sys, st))
+			for (size_t j = 0; j < nw; j++)
+				mu[(size_t)k * nw + j] = sys->n_eff[(size_t)st->row_in * nw + j] /
+				                         sys->n_eff[(size_t)st->row_out * nw + j];
 	}
 	for (size_t base = lo; base < hi; base += CHUNK) {
 		int cnt = (int)(hi - base < CHUNK ? hi - base : CHUNK);
@@ -517,14 +536,8 @@ static void trace_range(const struct pz_trace_sys *sys, const struct pz_ray_path
 		}
 		for (int k = 0; k < path->n; k++) {
 			const struct pz_path_step *st = &path->step[k];
-			const struct pz_surf_geom *g = &sys->geom[st->surf];
-			bool fast = mu_tab && st->shift_only && g->type == PZ_SURF_STANDARD && g->k == 0.0 &&
-			            (st->kind == PZ_STEP_REFRACT || st->kind == PZ_STEP_DUMMY);
-			if (fast) {
-				for (size_t j = 0; j < nw; j++)
-					mu_tab[j] = sys->n_eff[(size_t)st->row_in * nw + j] /
-					            sys->n_eff[(size_t)st->row_out * nw + j];
-				step_sphere(sys, st, k, o, &ch, cnt, mu_tab);
+			if (mu && fast_step(sys, st)) {
+				step_sphere(sys, st, k, o, &ch, cnt, mu + (size_t)k * nw);
 			} else {
 				for (int i = 0; i < cnt; i++)
 					if (!ch.dead[i])
@@ -550,8 +563,7 @@ static void trace_range(const struct pz_trace_sys *sys, const struct pz_ray_path
 			b->surf[r] = ch.fsurf[i];
 		}
 	}
-	if (mu_tab != mu_stack)
-		pz_free(mu_tab);
+	pz_free(mu);
 }
 
 struct job {

@@ -36,6 +36,8 @@ void pz_render_opts_default(struct pz_render_opts *o)
 
 #define NL PZ_LAYER__COUNT   /* the three path layers; the sum is derived */
 #define TILE_ROWS 4
+/* camera rays a batch of a tile's pixels (run_tile) */
+#define BATCH_RAYS 2048
 
 /* Per-pixel accumulators. */
 struct acc {
@@ -189,137 +191,166 @@ static double sensor_nee(const struct pz_world *w, const double p[3], double wav
 	return g;
 }
 
+/* A tile's buffers for one batch of its pixels (run_tile). */
+struct tile_buf {
+	double *x, *y, (*u)[2], *wave, *ipdf;
+	int *node;
+	struct pz_cam_ray *r;
+	struct pz_ray_batch b;
+};
+
 /*
-** One band of rows for the samples of the pass. A sample carries nw
-** wavelengths (stratified over the spectrum, pz_spectrum_sample_waves): the
-** ideal lens does not disperse, so one camera ray and one path evaluate the
-** lights at all of them (hero wavelengths); through a real lens each
-** wavelength has its own camera ray and path, and they cost as much as nw
-** samples, so each is one: its own sensor point, pupil sample and first
-** scene vertex, the nr paths of sample s taking the indices s nr .. s nr +
-** nr - 1 of the pixel's sequences (with the same sensor point and pupil
-** sample for all, the room's direct image had twice the variance).
+** The samples of the pass for pixels p0 .. p1 - 1 of the band of rows from
+** j0. A sample carries nw wavelengths (stratified over the spectrum,
+** pz_spectrum_sample_waves): the ideal lens does not disperse, so one camera
+** ray and one path evaluate the lights at all of them (hero wavelengths);
+** through a real lens each wavelength has its own camera ray and path, and
+** they cost as much as nw samples, so each is one: its own sensor point,
+** pupil sample and first scene vertex, the nr paths of sample s taking the
+** indices s nr .. s nr + nr - 1 of the pixel's sequences (with the same
+** sensor point and pupil sample for all, the room's direct image had twice
+** the variance).
+*/
+static int run_pixels(struct ctx *c, struct tile_buf *tb, int j0, size_t p0, size_t p1,
+                      struct pz_path_stats *st)
+{
+	const struct pz_world *w = &c->wv;
+	int nw = w->hero_waves < 1 ? 1 : w->hero_waves > PZ_PATH_MAXW ? PZ_PATH_MAXW : w->hero_waves;
+	bool disp = w->model != PZ_MODEL_IDEAL;
+	int nr = disp ? nw : 1;                  /* camera rays per sample */
+	double *x = tb->x, *y = tb->y, (*u)[2] = tb->u, *wave = tb->wave, *ipdf = tb->ipdf;
+	int *node = tb->node;
+	struct pz_cam_ray *r = tb->r;
+	/* Sample generation: pixel position, pupil, wavelengths */
+	size_t k = 0;
+	for (size_t p = p0; p < p1; p++) {
+		int j = j0 + (int)(p / (size_t)c->nx), i = (int)(p % (size_t)c->nx);
+		uint64_t pix = (uint64_t)j * (uint64_t)c->nx + (uint64_t)i;
+		double sh[HALTON_DIMS];
+		halton_shifts(c, pix, sh);
+		for (uint64_t s = c->s0; s < c->s0 + c->ns; s++, k++) {
+			double *wk = wave + k * (size_t)nw, *pk = ipdf + k * (size_t)nw;
+			pz_spectrum_sample_waves(halton(sh, 4, s), nw, wk, pk);
+			for (int q = 0; q < nw; q++)
+				pk[q] = pk[q] > 0.0 ? 1.0 / pk[q] : 0.0;
+			for (int q = 0; q < nr; q++) {
+				/* each camera ray its own sensor point and pupil sample,
+				 * index s nr + q of the pixel's sequence */
+				uint64_t sq = s * (uint64_t)nr + (uint64_t)q;
+				double px, py;
+				pz_sensor_point(&w->sensor, i, j, halton(sh, 0, sq), halton(sh, 1, sq), &px, &py);
+				double u0 = halton(sh, 2, sq), u1 = halton(sh, 3, sq);
+				size_t kq = k * (size_t)nr + (size_t)q;
+				x[kq] = px;
+				y[kq] = py;
+				u[kq][0] = u0;
+				u[kq][1] = u1;
+				node[kq] = wave_node(w, wk[q]);
+			}
+		}
+	}
+	if (pz_camera_rays(&w->cam, k * (size_t)nr, x, y, (const double (*)[2])u, node, r, &tb->b))
+		return -1;
+	/* Trace and accumulate, each pixel's samples in order */
+	k = 0;
+	for (size_t p = p0; p < p1; p++) {
+		int j = j0 + (int)(p / (size_t)c->nx), i = (int)(p % (size_t)c->nx);
+		uint64_t pix = (uint64_t)j * (uint64_t)c->nx + (uint64_t)i;
+		struct acc *A = &c->acc[pix];
+		struct pz_path_qmc qmc;
+		pz_path_qmc_pixel(&qmc, c->o->seed, pix);
+		qmc.light_only = c->o->first_vertex_random;
+		for (uint64_t s = c->s0; s < c->s0 + c->ns; s++, k++) {
+			double e[NL * PZ_PATH_MAXW] = { 0 };
+			const double *wk = wave + k * (size_t)nw, *pk = ipdf + k * (size_t)nw;
+			struct pz_path_rng rng = { .seed = c->o->seed, .stream = (pix << 32) | (s & 0xffffffffu) };
+			bool from_sensor = w->model == PZ_MODEL_DEVICE && w->sensor_object >= 0;
+			for (int q = 0; q < nr; q++) {
+				/* through a real lens each wavelength's path is a scene
+				 * sample of its own: its first vertex takes the next index
+				 * of the pixel's sequence (the nr paths of sample s are
+				 * indices s nr .. s nr + nr - 1), so the lamps, light points
+				 * and directions are stratified over all its paths rather
+				 * than repeated per wavelength */
+				qmc.index = (uint32_t)(s * (uint64_t)nr + (uint64_t)q);
+				const struct pz_cam_ray *rq = &r[k * (size_t)nr + (size_t)q];
+				if (from_sensor) {
+					/* the sensor point's own next-event estimate, whatever
+					 * the camera ray */
+					size_t kq = k * (size_t)nr + (size_t)q;
+					const double sp[3] = { x[kq], y[kq], w->cam.sensor_z }, z[3] = { 0, 0, 1 };
+					double ps[3], zs[3];
+					pz_world_to_world(w, sp, z, ps, zs);
+					e[PZ_LAYER_DIRECT * nw + q] += sensor_nee(w, ps, wk[q], &rng, st);
+				}
+				if (!(rq->weight > 0.0))
+					continue;
+				double o[3], d[3], eq[NL * PZ_PATH_MAXW] = { 0 };
+				pz_world_to_world(w, rq->o, rq->d, o, d);
+				if (!disp) {
+					pz_path_trace_camera(w, o, d, rq->weight, 0.0, &qmc, wk, nw, &rng, e, st);
+					continue;
+				}
+				/* from the sensor: the camera ray's pdf for the MIS weights */
+				double cam_pdf = from_sensor ? fabs(rq->d[2]) / rq->weight : 0.0;
+				pz_path_trace_camera(w, o, d, rq->weight, cam_pdf, &qmc, wk + q, 1, &rng, eq, st);
+				for (int l = 0; l < NL; l++)
+					e[l * nw + q] += eq[l];
+			}
+			double ysum = 0.0, col[NL][3] = { { 0 } };
+			for (int q = 0; q < nw; q++) {
+				double cw[3];
+				colour_weights(c->photometric, wk[q], pk[q] / nw, cw);
+				for (int l = 0; l < NL; l++)
+					for (int mm = 0; mm < 3; mm++)
+						col[l][mm] += e[l * nw + q] * cw[mm];
+			}
+			for (int l = 0; l < NL; l++) {
+				for (int q = 0; q < 3; q++)
+					A->s1[l][q] += col[l][q];
+				A->s2[l] += col[l][1] * col[l][1];
+				ysum += col[l][1];
+			}
+			A->s2[NL] += ysum * ysum;
+			A->n++;
+		}
+	}
+	return 0;
+}
+
+/*
+** One band of rows for the samples of the pass, in batches of at most
+** BATCH_RAYS camera rays (one pixel at least): a batch's arrays stay in the
+** cache and are allocated once per tile (the whole band's, megabytes at 32
+** samples a pixel, were fresh pages every pass and a trip through memory
+** between the camera and the paths).
 */
 static void run_tile(struct ctx *c, int tile)
 {
 	const struct pz_world *w = &c->wv;
 	int j0 = tile * TILE_ROWS, j1 = j0 + TILE_ROWS < c->ny ? j0 + TILE_ROWS : c->ny;
 	int nw = w->hero_waves < 1 ? 1 : w->hero_waves > PZ_PATH_MAXW ? PZ_PATH_MAXW : w->hero_waves;
-	bool disp = w->model != PZ_MODEL_IDEAL;
-	int nr = disp ? nw : 1;                  /* camera rays per sample */
-	size_t n = (size_t)(j1 - j0) * (size_t)c->nx * c->ns;
-	size_t m = n * (size_t)nr;
-	double *x = pz_malloc(m * sizeof *x), *y = pz_malloc(m * sizeof *y);
-	double (*u)[2] = pz_malloc(m * sizeof *u);
-	double *wave = pz_malloc(n * (size_t)nw * sizeof *wave);
-	double *ipdf = pz_malloc(n * (size_t)nw * sizeof *ipdf);
-	int *node = pz_malloc(m * sizeof *node);
-	struct pz_cam_ray *r = pz_malloc(m * sizeof *r);
-	struct pz_ray_batch b = { 0 };
-	struct pz_path_stats *st = &c->tile_st[tile];
-	if (!x || !y || !u || !wave || !ipdf || !node || !r) {
+	int nr = w->model != PZ_MODEL_IDEAL ? nw : 1;
+	size_t tile_pix = (size_t)(j1 - j0) * (size_t)c->nx, per_pix = (size_t)c->ns * (size_t)nr;
+	size_t bpix = per_pix < BATCH_RAYS ? BATCH_RAYS / per_pix : 1;
+	if (bpix > tile_pix)
+		bpix = tile_pix;
+	size_t n = bpix * c->ns, m = n * (size_t)nr;
+	struct tile_buf tb = { .x = pz_malloc(m * sizeof *tb.x), .y = pz_malloc(m * sizeof *tb.y),
+	                       .u = pz_malloc(m * sizeof *tb.u),
+	                       .wave = pz_malloc(n * (size_t)nw * sizeof *tb.wave),
+	                       .ipdf = pz_malloc(n * (size_t)nw * sizeof *tb.ipdf),
+	                       .node = pz_malloc(m * sizeof *tb.node),
+	                       .r = pz_malloc(m * sizeof *tb.r) };
+	if (!tb.x || !tb.y || !tb.u || !tb.wave || !tb.ipdf || !tb.node || !tb.r)
 		c->failed = 1;
-		goto out;
-	}
-	/* Sample generation: pixel position, pupil, wavelengths */
-	size_t k = 0;
-	for (int j = j0; j < j1; j++)
-		for (int i = 0; i < c->nx; i++) {
-			uint64_t pix = (uint64_t)j * (uint64_t)c->nx + (uint64_t)i;
-			double sh[HALTON_DIMS];
-			halton_shifts(c, pix, sh);
-			for (uint64_t s = c->s0; s < c->s0 + c->ns; s++, k++) {
-				double *wk = wave + k * (size_t)nw, *pk = ipdf + k * (size_t)nw;
-				pz_spectrum_sample_waves(halton(sh, 4, s), nw, wk, pk);
-				for (int q = 0; q < nw; q++)
-					pk[q] = pk[q] > 0.0 ? 1.0 / pk[q] : 0.0;
-				for (int q = 0; q < nr; q++) {
-					/* each camera ray its own sensor point and pupil sample,
-					 * index s nr + q of the pixel's sequence */
-					uint64_t sq = s * (uint64_t)nr + (uint64_t)q;
-					double px, py;
-					pz_sensor_point(&w->sensor, i, j, halton(sh, 0, sq), halton(sh, 1, sq), &px, &py);
-					double u0 = halton(sh, 2, sq), u1 = halton(sh, 3, sq);
-					size_t kq = k * (size_t)nr + (size_t)q;
-					x[kq] = px;
-					y[kq] = py;
-					u[kq][0] = u0;
-					u[kq][1] = u1;
-					node[kq] = wave_node(w, wk[q]);
-				}
-			}
-		}
-	if (pz_camera_rays(&w->cam, m, x, y, (const double (*)[2])u, node, r, &b)) {
-		c->failed = 1;
-		goto out;
-	}
-	/* Trace and accumulate, each pixel's samples in order */
-	k = 0;
-	for (int j = j0; j < j1; j++)
-		for (int i = 0; i < c->nx; i++) {
-			uint64_t pix = (uint64_t)j * (uint64_t)c->nx + (uint64_t)i;
-			struct acc *A = &c->acc[pix];
-			struct pz_path_qmc qmc;
-			pz_path_qmc_pixel(&qmc, c->o->seed, pix);
-			qmc.light_only = c->o->first_vertex_random;
-			for (uint64_t s = c->s0; s < c->s0 + c->ns; s++, k++) {
-				double e[NL * PZ_PATH_MAXW] = { 0 };
-				const double *wk = wave + k * (size_t)nw, *pk = ipdf + k * (size_t)nw;
-				struct pz_path_rng rng = { .seed = c->o->seed, .stream = (pix << 32) | (s & 0xffffffffu) };
-				bool from_sensor = w->model == PZ_MODEL_DEVICE && w->sensor_object >= 0;
-				for (int q = 0; q < nr; q++) {
-					/* through a real lens each wavelength's path is a scene
-					 * sample of its own: its first vertex takes the next index
-					 * of the pixel's sequence (the nr paths of sample s are
-					 * indices s nr .. s nr + nr - 1), so the lamps, light points
-					 * and directions are stratified over all its paths rather
-					 * than repeated per wavelength */
-					qmc.index = (uint32_t)(s * (uint64_t)nr + (uint64_t)q);
-					const struct pz_cam_ray *rq = &r[k * (size_t)nr + (size_t)q];
-					if (from_sensor) {
-						/* the sensor point's own next-event estimate, whatever
-						 * the camera ray */
-						size_t kq = k * (size_t)nr + (size_t)q;
-						const double sp[3] = { x[kq], y[kq], w->cam.sensor_z }, z[3] = { 0, 0, 1 };
-						double ps[3], zs[3];
-						pz_world_to_world(w, sp, z, ps, zs);
-						e[PZ_LAYER_DIRECT * nw + q] += sensor_nee(w, ps, wk[q], &rng, st);
-					}
-					if (!(rq->weight > 0.0))
-						continue;
-					double o[3], d[3], eq[NL * PZ_PATH_MAXW] = { 0 };
-					pz_world_to_world(w, rq->o, rq->d, o, d);
-					if (!disp) {
-						pz_path_trace_camera(w, o, d, rq->weight, 0.0, &qmc, wk, nw, &rng, e, st);
-						continue;
-					}
-					/* from the sensor: the camera ray's pdf for the MIS weights */
-					double cam_pdf = from_sensor ? fabs(rq->d[2]) / rq->weight : 0.0;
-					pz_path_trace_camera(w, o, d, rq->weight, cam_pdf, &qmc, wk + q, 1, &rng, eq, st);
-					for (int l = 0; l < NL; l++)
-						e[l * nw + q] += eq[l];
-				}
-				double ysum = 0.0, col[NL][3] = { { 0 } };
-				for (int q = 0; q < nw; q++) {
-					double cw[3];
-					colour_weights(c->photometric, wk[q], pk[q] / nw, cw);
-					for (int l = 0; l < NL; l++)
-						for (int mm = 0; mm < 3; mm++)
-							col[l][mm] += e[l * nw + q] * cw[mm];
-				}
-				for (int l = 0; l < NL; l++) {
-					for (int q = 0; q < 3; q++)
-						A->s1[l][q] += col[l][q];
-					A->s2[l] += col[l][1] * col[l][1];
-					ysum += col[l][1];
-				}
-				A->s2[NL] += ysum * ysum;
-				A->n++;
-			}
-		}
-out:
-	pz_free(x); pz_free(y); pz_free(u); pz_free(wave); pz_free(ipdf); pz_free(node); pz_free(r);
-	pz_ray_batch_release(&b);
+	for (size_t p0 = 0; p0 < tile_pix && !c->failed; p0 += bpix)
+		if (run_pixels(c, &tb, j0, p0, p0 + bpix < tile_pix ? p0 + bpix : tile_pix,
+		               &c->tile_st[tile]))
+			c->failed = 1;
+	pz_free(tb.x); pz_free(tb.y); pz_free(tb.u); pz_free(tb.wave); pz_free(tb.ipdf);
+	pz_free(tb.node); pz_free(tb.r);
+	pz_ray_batch_release(&tb.b);
 }
 
 /* One light chunk: image photons and flux photons. */

@@ -483,6 +483,37 @@ int main(int argc, char **argv)
 	}
 	printf("(\"<\": that mode's 1 spp is already below the target, its 1 spp time is given, "
 	       "the ratio is a lower bound \">\")\n");
+	/* The same ratio with the cost per sample taken pair by pair: at each level
+	 * and seed the two modes ran back to back, so the median of their time
+	 * ratios is the cost ratio with the machine's drift between levels taken
+	 * out (the times above compare ray-path's few samples, run early, with
+	 * plain-mc's many); the samples each mode needs for the target come from
+	 * its error curve, which does not depend on the load. */
+	{
+		double cr[MAX_LEV * MAX_RUNS], cmin = INFINITY, cmax = 0.0;
+		int nc = 0;
+		for (int k = 0; k < nlev; k++)
+			for (int q = 0; q < runs; q++)
+				if (tt[M_PATH][k][q] > 0.0) {
+					cr[nc] = tt[M_PLAIN][k][q] / tt[M_PATH][k][q];
+					cmin = fmin(cmin, cr[nc]);
+					cmax = fmax(cmax, cr[nc]);
+					nc++;
+				}
+		double c = bench_median(cr, nc), spp_d[MAX_LEV];
+		for (int k = 0; k < nlev; k++)
+			spp_d[k] = (double)spp_of[k];
+		printf("\npaired: plain-mc / ray-path CPU time per sample, median of the %d pairs "
+		       "(level, seed) %.3f (min %.3f, max %.3f)\n", nc, c, cmin, cmax);
+		printf("%9s %10s %12s %12s %12s\n", "plain_spp", "rel_rmse", "path_spp", "spp_ratio",
+		       "plain/path");
+		for (int k = 0; k < nlev; k++) {
+			bool lo;
+			double target = E[M_PLAIN][k], n_path = time_at(spp_d, E[M_PATH], nlev, target, &lo);
+			printf("%9d %10.5f %11.2f%s %12.2f %11.1f%s\n", spp_of[k], target, n_path,
+			       lo ? "<" : " ", spp_d[k] / n_path, c * spp_d[k] / n_path, lo ? ">" : " ");
+		}
+	}
 	printf("mean of the direct image over the reference at %d spp: ", spp_of[nlev - 1]);
 	for (int m = 0; m < N_MODES; m++)
 		printf("%s %.5f%s", mode_name[m], MEAN[m], m + 1 < N_MODES ? ", " : "\n");

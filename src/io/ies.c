@@ -757,6 +757,24 @@ double pz_ies_intensity_dir(const struct pz_ies *ies, const double dir[3])
 	return pz_ies_intensity(ies, th, ph);
 }
 
+double pz_ies_intensity_nadir_cos(const struct pz_ies *ies, double c)
+{
+	double theta_deg = acos(fmin(fmax(c, -1.0), 1.0)) / DEG;
+	if (ies->symmetry != PZ_IES_ROTATIONAL)
+		return pz_ies_intensity(ies, theta_deg, 0.0);
+	/* pz_ies_intensity at phi = 0, whose weight s of the second plane is 0 */
+	int nv = ies->n_v;
+	if (!(theta_deg >= ies->v_deg[0] - ANGLE_EPS) || !(theta_deg <= ies->v_deg[nv - 1] + ANGLE_EPS))
+		return 0.0;
+	const double *g0 = ies->grid;
+	if (nv == 1)
+		return g0[0];
+	int i = interval_on(ies->v_deg, nv, ies->v_step, theta_deg);
+	double t = (theta_deg - ies->v_deg[i]) / (ies->v_deg[i + 1] - ies->v_deg[i]);
+	t = fmin(fmax(t, 0), 1);
+	return (1 - t) * g0[i] + t * g0[i + 1];
+}
+
 double pz_ies_flux(const struct pz_ies *ies)
 {
 	return ies->flux;

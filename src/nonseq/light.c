@@ -400,6 +400,11 @@ static double delta_intensity(const struct pz_light *l, const double w[3])
 		return l->i_v * spot_falloff(l, pz_dot3(w, ax));
 	}
 	case PZ_LIGHT_GONIO: {
+		if (l->gonio.rotational && l->gonio.intensity_z) {
+			/* to_local's z alone */
+			double z = l->rot[2] * w[0] + l->rot[5] * w[1] + l->rot[8] * w[2];
+			return l->i_v * l->gonio.intensity_z(l->gonio.ctx, z);
+		}
 		double loc[3];
 		to_local(l, w, loc);
 		return l->i_v * l->gonio.intensity(l->gonio.ctx, loc);

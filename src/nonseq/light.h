@@ -65,6 +65,10 @@ struct pz_light_gonio {
 	double (*intensity)(const void *ctx, const double dir[3]);            /* cd */
 	void (*sample)(const void *ctx, const double u[2], double dir[3], double *pdf_sr);
 	double (*pdf)(const void *ctx, const double dir[3]);
+	/* a rotational distribution may also give intensity at the local z of a
+	 * unit direction (its cosine with the axis), exactly intensity's value; NULL:
+	 * intensity is used */
+	double (*intensity_z)(const void *ctx, double z);
 	double flux_lm;       /* integral of intensity over the sphere (lm) */
 	double peak_cd;       /* its largest intensity (pz_ies_peak), for unit CANDELA */
 	bool rotational;      /* the same in every vertical plane (an IES table of one

@@ -19,6 +19,12 @@ static inline double pz_light_ies_intensity(const void *ctx, const double dir[3]
 	return pz_ies_intensity_dir((const struct pz_ies *)ctx, dir);
 }
 
+/* the axis is -nadir: the cosine from the nadir is -z */
+static inline double pz_light_ies_intensity_z(const void *ctx, double z)
+{
+	return pz_ies_intensity_nadir_cos((const struct pz_ies *)ctx, -z);
+}
+
 static inline void pz_light_ies_sample(const void *ctx, const double u[2], double dir[3],
                                        double *pdf_sr)
 {
@@ -42,6 +48,7 @@ static inline void pz_light_gonio_from_ies(struct pz_light_gonio *g, const struc
 	g->flux_lm = pz_ies_flux(ies);
 	pz_ies_peak(ies, &g->peak_cd, &t, &p);
 	g->rotational = ies->symmetry == PZ_IES_ROTATIONAL;
+	g->intensity_z = g->rotational ? pz_light_ies_intensity_z : NULL;
 }
 
 #endif

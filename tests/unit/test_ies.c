@@ -5,7 +5,8 @@
 ** horizontal symmetries give the same intensity at mirrored angles and the
 ** same as the full 0-360 table; sampled directions follow I / flux (chi-square,
 ** fixed seed); every truncation of a valid file gives a located error, never
-** a crash; unsupported content is refused with its message.
+** a crash; unsupported content is refused with its message; the renderer's
+** cosine lookup of a rotational table equals the direction lookup.
 */
 #include <criterion/criterion.h>
 #include <math.h>
@@ -239,6 +240,44 @@ static void chi_square(const char *path, int nt, double tmax, int np, long n)
 	cr_log_info("%s: chi2 %.1f for %d degrees of freedom", path, chi2, dof);
 	pz_free(count);
 	pz_ies_free(ies);
+}
+
+/*
+** The renderer's next-event estimate asks a rotational table for the intensity
+** at a cosine from the nadir (pz_ies_intensity_nadir_cos, no horizontal angle):
+** the same number as pz_ies_intensity_dir toward any unit direction of that
+** cosine, bit for bit, at the poles and across the whole sphere; a table with
+** horizontal planes (a quadrant) is read in its C0 plane.
+*/
+Test(ies, nadir_cosine_is_the_direction_value)
+{
+	static const char *const files[] = { DIR "cosine.ies", DIR "isotropic.ies",
+	                                     "examples/scenes/ies/downlight.ies",
+	                                     "examples/scenes/ies/spot.ies" };
+	for (int f = 0; f < 4; f++) {
+		struct pz_ies *ies = load(files[f]);
+		cr_assert_eq(ies->symmetry, PZ_IES_ROTATIONAL, "%s", files[f]);
+		for (int k = 0; k <= 20000; k++) {
+			/* the two poles, then uniform in the cosine */
+			double c = k < 2 ? (k ? 1.0 : -1.0) : 1.0 - 2.0 * pz_rng_uniform(17, 0, (uint64_t)k);
+			double ph = 2.0 * M_PI * pz_rng_uniform(17, 1, (uint64_t)k);
+			double r = sqrt(fmax(0.0, 1.0 - c * c));
+			double d[3] = { r * cos(ph), r * sin(ph), -c };
+			double n2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+			for (int q = 0; q < 3; q++)
+				d[q] /= sqrt(n2);
+			double a = pz_ies_intensity_nadir_cos(ies, -d[2]), b = pz_ies_intensity_dir(ies, d);
+			cr_assert_eq(a, b, "%s: cos %.17g: %.17g against %.17g", files[f], -d[2], a, b);
+		}
+		pz_ies_free(ies);
+	}
+	struct pz_ies *q = load(DIR "quad-0-90.ies");
+	for (int t = 0; t <= 90; t += 5) {
+		double c = cos(t * M_PI / 180.0);
+		cr_assert_float_eq(pz_ies_intensity_nadir_cos(q, c), pz_ies_intensity(q, t, 0.0), 1e-9,
+		                   "quadrant table at %d deg", t);
+	}
+	pz_ies_free(q);
 }
 
 Test(ies, sampling_follows_intensity)

@@ -130,6 +130,19 @@ static void pick_bounds(const char *path)
 			                            l.rot[3 * i + 2] * loc[2]);
 		double wgt = pz_light_pick_weight(&l, x, NULL);
 		double ex = pz_ies_intensity_dir(ies, loc);
+		if (k < 2000 && l.gonio.intensity_z) {
+			/* the next-event estimate's shortcut for a rotational lamp (the
+			 * cosine alone) gives what the direction's callback gives */
+			struct pz_light g = l;
+			g.gonio.intensity_z = NULL;
+			struct pz_light_li a, b;
+			const double u[2] = { 0.5, 0.5 };
+			int ra = pz_light_sample_li(&l, x, 0.55, u, &a);
+			int rb = pz_light_sample_li(&g, x, 0.55, u, &b);
+			cr_assert_eq(ra, rb, "%s: returns %d and %d", path, ra, rb);
+			cr_assert_eq(ra == 0, ex > 0.0, "%s: lit %d, intensity %g", path, ra == 0, ex);
+			cr_assert_eq(a.li, b.li, "%s: %.17g against %.17g", path, a.li, b.li);
+		}
 		cr_assert_geq(wgt, 1e-3 * peak * (1.0 - 1e-12), "%s: weight %g below the floor", path, wgt);
 		if (!(ex > 0.0))
 			continue;

@@ -344,10 +344,13 @@ static void run_tile(struct ctx *c, int tile)
 	                       .r = pz_malloc(m * sizeof *tb.r) };
 	if (!tb.x || !tb.y || !tb.u || !tb.wave || !tb.ipdf || !tb.node || !tb.r)
 		c->failed = 1;
+	/* the counts on the stack, then into the tile's slot: the slots of two
+	 * threads' tiles share a cache line, and every segment counts */
+	struct pz_path_stats st = c->tile_st[tile];
 	for (size_t p0 = 0; p0 < tile_pix && !c->failed; p0 += bpix)
-		if (run_pixels(c, &tb, j0, p0, p0 + bpix < tile_pix ? p0 + bpix : tile_pix,
-		               &c->tile_st[tile]))
+		if (run_pixels(c, &tb, j0, p0, p0 + bpix < tile_pix ? p0 + bpix : tile_pix, &st))
 			c->failed = 1;
+	c->tile_st[tile] = st;
 	pz_free(tb.x); pz_free(tb.y); pz_free(tb.u); pz_free(tb.wave); pz_free(tb.ipdf);
 	pz_free(tb.node); pz_free(tb.r);
 	pz_ray_batch_release(&tb.b);

@@ -361,23 +361,39 @@ static int bound_exit_pupil(struct pz_camera *c)
 /*
 ** The rows of each band's box (camera.h): NC ray columns on each of the
 ** PZ_CAMERA_ROWS + 1 lines between the rows, probed as the box was
-** (probe_band); a row's span runs from the leftmost to the rightmost ray
-** through on either of its two lines, grown by a column on each side. A row
-** whose lines see no ray takes a neighbour's span (a sliver of the pupil
-** between two lines). The rest of the box, a third of it at the field's
-** edge where the pupil is a cat's eye, is no longer sampled.
+** (probe_band), then each line's leftmost and rightmost ray through moved out
+** by bisection toward its failing neighbour column (EDGE_STEPS halvings: the
+** edge to cw / 2^EDGE_STEPS, cw the column width). A row's span runs from the
+** leftmost to the rightmost edge of its two lines, grown by cw / 16: a convex
+** pupil's edge bulges past both lines by at most h^2 / (8 r) (row height h,
+** edge radius of curvature r), about 1% of that margin here. A row whose
+** lines see no ray takes a neighbour's span (a sliver of the pupil between
+** two lines). The rest of the box, a third of it at the field's edge where the
+** pupil is a cat's eye, is not sampled. Measured on the room's lens (random
+** sensor points and pupil numbers), the share of the sampled rays that get
+** through: 89% with 32 rows and a column as margin, 96% with these rows; the
+** room's direct image at 64 samples a pixel had 11% less variance with 64
+** rows and half the margin (the rays lost at a row's ends are noise).
 */
+#define EDGE_STEPS 7
+
 static int narrow_bands(struct pz_camera *c)
 {
-	enum { NC = 64, NL = PZ_CAMERA_ROWS + 1 };
+	enum { NC = 32, NL = PZ_CAMERA_ROWS + 1 };
 	double u = c->unit_mm;
-	struct probe p;
+	struct probe p, e;
 	if (probe_init(&p, (size_t)NC * NL))
 		return -1;
+	if (probe_init(&e, 2 * (size_t)NL)) {
+		probe_release(&p);
+		return -1;
+	}
 	for (int k = 0; k < PZ_CAMERA_BANDS; k++) {
 		const double *bx = c->band[k];
 		double cw = (bx[1] - bx[0]) / NC, h = (bx[3] - bx[2]) / PZ_CAMERA_ROWS;
 		double lo[NL], hi[NL];
+		/* the failing and the passing side of each line's two edges */
+		double out[2 * NL], in[2 * NL];
 		for (int l = 0; l < NL; l++) {
 			lo[l] = INFINITY;
 			hi[l] = -INFINITY;
@@ -389,20 +405,54 @@ static int narrow_bands(struct pz_camera *c)
 			}
 		if (cw > 0.0) {
 			probe_band(c, &p, k);
-			for (int l = 0; l < NL; l++)
+			for (int l = 0; l < NL; l++) {
+				int i0 = -1, i1 = -1;
 				for (int i = 0; i < NC; i++)
 					if (p.any[l * NC + i]) {
-						lo[l] = fmin(lo[l], p.qx[l * NC + i] * u);
-						hi[l] = fmax(hi[l], p.qx[l * NC + i] * u);
+						i0 = i0 < 0 ? i : i0;
+						i1 = i;
 					}
+				if (i0 < 0)
+					continue;
+				/* the box edge (bx[0], bx[1]) when the first or last column passes */
+				in[2 * l] = bx[0] + (i0 + 0.5) * cw;
+				out[2 * l] = i0 > 0 ? in[2 * l] - cw : bx[0];
+				in[2 * l + 1] = bx[0] + (i1 + 0.5) * cw;
+				out[2 * l + 1] = i1 < NC - 1 ? in[2 * l + 1] + cw : bx[1];
+				lo[l] = out[2 * l];
+				hi[l] = out[2 * l + 1];
+			}
+			/* bisection of the edges found, all lines at once */
+			for (int step = 0; step < EDGE_STEPS; step++) {
+				for (int q = 0; q < 2 * NL; q++) {
+					int l = q / 2;
+					double x = isfinite(lo[l]) ? 0.5 * (in[q] + out[q]) : bx[0];
+					e.qx[q] = x / u;
+					e.qy[q] = (bx[2] + l * h) / u;
+				}
+				probe_band(c, &e, k);
+				for (int q = 0; q < 2 * NL; q++)
+					if (isfinite(lo[q / 2])) {
+						double x = 0.5 * (in[q] + out[q]);
+						if (e.any[q])
+							in[q] = x;
+						else
+							out[q] = x;
+					}
+			}
+			for (int l = 0; l < NL; l++)
+				if (isfinite(lo[l])) {
+					lo[l] = out[2 * l];
+					hi[l] = out[2 * l + 1];
+				}
 		}
 		double (*row)[2] = c->row[k];
 		for (int j = 0; j < PZ_CAMERA_ROWS; j++) {
 			double a = fmin(lo[j], lo[j + 1]), z = fmax(hi[j], hi[j + 1]);
 			row[j][0] = row[j][1] = 0.0;
 			if (a <= z) {
-				row[j][0] = fmax(bx[0], a - cw);
-				row[j][1] = fmin(bx[1], z + cw);
+				row[j][0] = fmax(bx[0], a - cw / 16.0);
+				row[j][1] = fmin(bx[1], z + cw / 16.0);
 			}
 		}
 		/* the slivers: an empty row next to a full one takes its span */
@@ -428,6 +478,7 @@ static int narrow_bands(struct pz_camera *c)
 			c->row_cdf[k][j] = sum > 0.0 ? c->row_cdf[k][j] / sum : 0.0;
 	}
 	probe_release(&p);
+	probe_release(&e);
 	return 0;
 }
 

@@ -81,7 +81,7 @@ void pz_ideal_lens_thin(struct pz_ideal_lens *il, double f_mm, double fno);
 enum pz_lens_sampling { PZ_SAMPLE_PUPIL = 0, PZ_SAMPLE_REAR, PZ_SAMPLE_REAR_SURFACE };
 
 #define PZ_CAMERA_BANDS 64
-#define PZ_CAMERA_ROWS 32
+#define PZ_CAMERA_ROWS 128
 
 struct pz_camera {
 	enum pz_model model;

@@ -462,8 +462,11 @@ Test(camera, plain_mc_matches_ray_path)
 ** diagonal, at random wavelength nodes (32 across the spectrum), trace a
 ** 128 x 128 grid over 1.5 times the rear aperture backward through the lens;
 ** every ray through must lie in its band's row spans (rotated to the point's
-** azimuth). The rows must also be tight: rays through over the bound's area
-** is the sampled pass fraction, which the box alone held at 64% (Zuiko).
+** azimuth), and no ray aimed just outside a row's span (by 1e-4 of the box,
+** at four heights in each row of each point's band) may get through. The
+** rows must also be tight: rays through over the bound's area is the sampled
+** pass fraction, which the box alone held at 64% (Zuiko), 32 rows with a
+** column's margin 89%, and the rows of now 96%.
 */
 static bool in_bound(const struct pz_camera *c, double x, double y, double qx, double qy)
 {
@@ -495,8 +498,9 @@ Test(camera, pupil_bound_holds_every_ray)
 		cr_assert_eq(pz_ray_batch_init(&b, (size_t)G * G), 0);
 		double u = c.unit_mm, R = 1.5 * c.rear_r, cell = 2.0 * R / G;
 		double zs = c.sensor_z / u, zr = c.rear_z / u;
-		size_t through = 0, outside = 0;
+		size_t through = 0, outside = 0, edge_rays = 0, edge_through = 0;
 		double area = 0.0;
+		const struct pz_trace_opts opt = { 1, true, false, false };
 		for (int p = 0; p < NP; p++) {
 			double r = hd[m] * sqrt(pz_rng_uniform(11, 0, (uint64_t)p));
 			double phi = 2.0 * M_PI * pz_rng_uniform(11, 1, (uint64_t)p);
@@ -509,8 +513,7 @@ Test(camera, pupil_bound_holds_every_ray)
 					pz_ray_batch_set(&b, (size_t)j * G + (size_t)i, o, d, wv);
 				}
 			b.count = (size_t)G * G;
-			struct pz_trace_opts o = { 1, true, false, false };
-			pz_trace_run(&c.sys, &c.back, &o, &b);
+			pz_trace_run(&c.sys, &c.back, &opt, &b);
 			for (int j = 0; j < G; j++)
 				for (int i = 0; i < G; i++)
 					if (b.status[(size_t)j * G + (size_t)i] == PZ_RAY_OK) {
@@ -518,14 +521,40 @@ Test(camera, pupil_bound_holds_every_ray)
 						outside += !in_bound(&c, x, y, -R + (i + 0.5) * cell, -R + (j + 0.5) * cell);
 					}
 			int k = (int)(r / hd[m] * PZ_CAMERA_BANDS);
-			area += c.band_area[k >= PZ_CAMERA_BANDS ? PZ_CAMERA_BANDS - 1 : k];
+			k = k >= PZ_CAMERA_BANDS ? PZ_CAMERA_BANDS - 1 : k;
+			area += c.band_area[k];
+			/* just outside every row's span, at four heights in the row: where
+			 * the grid above is too coarse to see a pupil edge beyond it */
+			const double *bx = c.band[k];
+			double h = (bx[3] - bx[2]) / PZ_CAMERA_ROWS, eps = 1e-4 * (bx[1] - bx[0]);
+			double cp = r > 0.0 ? x / r : 1.0, sp = r > 0.0 ? y / r : 0.0;
+			size_t ne = 0;
+			for (int j = 0; j < PZ_CAMERA_ROWS; j++) {
+				if (!(c.row[k][j][1] > c.row[k][j][0]))
+					continue;
+				for (int f = 0; f < 4; f++)
+					for (int side = 0; side < 2; side++) {
+						double a = side ? c.row[k][j][1] + eps : c.row[k][j][0] - eps;
+						double bb = bx[2] + (j + 0.125 + 0.25 * f) * h;
+						double q[2] = { cp * a - sp * bb, sp * a + cp * bb };
+						double o[3] = { x / u, y / u, zs }, d[3] = { (q[0] - x) / u, (q[1] - y) / u, zr - zs };
+						pz_ray_batch_set(&b, ne++, o, d, wv);
+					}
+			}
+			b.count = ne;
+			pz_trace_run(&c.sys, &c.back, &opt, &b);
+			for (size_t q = 0; q < ne; q++)
+				edge_through += b.status[q] == PZ_RAY_OK;
+			edge_rays += ne;
 		}
 		double pass = (double)through * cell * cell / area;
 		cr_log_info("%s: %zu of %zu rays through outside the bound; sampled pass fraction %.3f",
 		            lens[m], outside, through, pass);
 		cr_assert_eq(outside, 0, "%s: %zu of %zu rays through lie outside the bound", lens[m],
 		             outside, through);
-		cr_assert(pass > 0.85 && pass <= 1.0, "%s: pass fraction %.3f", lens[m], pass);
+		cr_assert_eq(edge_through, 0, "%s: %zu of %zu rays just outside the rows get through",
+		             lens[m], edge_through, edge_rays);
+		cr_assert(pass > 0.94 && pass <= 1.0, "%s: pass fraction %.3f", lens[m], pass);
 		pz_ray_batch_release(&b);
 		pz_camera_release(&c);
 		done(L);

@@ -63,6 +63,7 @@
 #include "core/alloc.h"
 #include "core/clock.h"
 #include "core/diag.h"
+#include "core/rng.h"
 #include "bench_stats.h"
 #include "io/scene.h"
 #include "lens/glass.h"
@@ -277,8 +278,14 @@ static void camera_probe(struct pz_world *w, enum pz_lens_sampling smp, int per_
 				f = 1.0 / 3.0;
 				for (unsigned q = (unsigned)s + 1; q; q /= 3, f /= 3.0)
 					h3 += f * (q % 3);
-				u[k][0] = h2;
-				u[k][1] = h3;
+				/* rotated per pixel as the render's are: the same 16 points
+				 * everywhere kept off the rows' ends, and passed 97% where
+				 * random points passed 89% */
+				uint64_t pix = (uint64_t)j * (uint64_t)nx + (uint64_t)i;
+				h2 += pz_rng_uniform(7, pix, 0);
+				h3 += pz_rng_uniform(7, pix, 1);
+				u[k][0] = h2 >= 1.0 ? h2 - 1.0 : h2;
+				u[k][1] = h3 >= 1.0 ? h3 - 1.0 : h3;
 			}
 	double t0 = cpu_s();
 	pz_camera_rays(&c, n, x, y, (const double (*)[2])u, wv, r, &b);
@@ -394,7 +401,8 @@ int main(int argc, char **argv)
 	       random_first ? "random (but the light choice)" : "stratified", l0);
 
 	/* the camera alone */
-	printf("\ncamera rays alone (the pixel centres, 16 pupil samples each, one thread, CPU time):\n");
+	printf("\ncamera rays alone (the pixel centres, 16 pupil samples each rotated per pixel, "
+	       "one thread, CPU time):\n");
 	printf("%-10s %12s %10s %12s\n", "sampling", "area_mm2", "passing", "us_per_ray");
 	const enum pz_lens_sampling cs[3] = { PZ_SAMPLE_PUPIL, PZ_SAMPLE_REAR_SURFACE, PZ_SAMPLE_REAR };
 	const char *cn[3] = { "pupil", "rear", "housing" };

@@ -753,6 +753,11 @@ double pz_srgb_encode(double v)
 #define WAVE_BINS (CIE_N - 1)
 static double wave_cdf[WAVE_BINS + 1];
 static double wave_dens[WAVE_BINS];     /* 1/um */
+/* wave_guide[g]: the last bin whose cdf is <= g / WAVE_GUIDE, so that the
+ * search for u starts within a bin or two of it (a power of two: u times it
+ * and g over it are exact) */
+#define WAVE_GUIDE 512
+static int wave_guide[WAVE_GUIDE + 1];
 static pthread_once_t wave_once = PTHREAD_ONCE_INIT;
 
 static void wave_table_init(void)
@@ -781,6 +786,11 @@ static void wave_table_init(void)
 		wave_cdf[i + 1] = wave_cdf[i] + w[i] / sum;
 	}
 	wave_cdf[WAVE_BINS] = 1.0;
+	for (int k = 0, i = 0; k <= WAVE_GUIDE; k++) {
+		while (i + 1 < WAVE_BINS && wave_cdf[i + 1] <= (double)k / WAVE_GUIDE)
+			i++;
+		wave_guide[k] = i;
+	}
 }
 
 double pz_spectrum_wave_pdf(double wave_um)
@@ -800,7 +810,10 @@ double pz_spectrum_sample_wave(double u, double *pdf_per_um)
 		u = 0.0;
 	if (u >= 1.0)
 		u = nextafter(1.0, 0.0);
-	int lo = 0, hi = WAVE_BINS;     /* cdf[lo] <= u < cdf[hi] */
+	/* cdf[lo] <= u < cdf[hi], from the guide: cdf[guide[g]] <= g / G <= u and
+	 * cdf[guide[g + 1] + 1] > (g + 1) / G > u */
+	int g = (int)(u * WAVE_GUIDE);
+	int lo = wave_guide[g], hi = g + 1 < WAVE_GUIDE ? wave_guide[g + 1] + 1 : WAVE_BINS;
 	while (hi - lo > 1) {
 		int mid = (lo + hi) / 2;
 		if (wave_cdf[mid] <= u)

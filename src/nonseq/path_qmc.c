@@ -23,11 +23,10 @@ static uint32_t lk_hash(uint32_t x, uint32_t seed)
 
 static uint32_t reverse_bits(uint32_t x)
 {
+	x = __builtin_bswap32(x);   /* the bytes reversed, then the bits within each */
 	x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
 	x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
-	x = ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
-	x = ((x >> 8) & 0x00ff00ffu) | ((x & 0x00ff00ffu) << 8);
-	return (x >> 16) | (x << 16);
+	return ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
 }
 
 /* Owen scrambling (nested uniform) of the 32-bit fraction v. */

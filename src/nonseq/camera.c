@@ -372,8 +372,9 @@ static int bound_exit_pupil(struct pz_camera *c)
 ** pupil is a cat's eye, is not sampled. Measured on the room's lens (random
 ** sensor points and pupil numbers), the share of the sampled rays that get
 ** through: 89% with 32 rows and a column as margin, 96% with these rows; the
-** room's direct image at 64 samples a pixel had 11% less variance with 64
-** rows and half the margin (the rays lost at a row's ends are noise).
+** rays lost at a row's ends are noise: the room's direct image at 64 samples
+** a pixel has 16% less variance with these rows (RMS error 0.0309 -> 0.0284,
+** tests/bench/bench_render.c).
 */
 #define EDGE_STEPS 7
 

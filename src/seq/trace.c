@@ -513,7 +513,7 @@ static void trace_range(const struct pz_trace_sys *sys, const struct pz_ray_path
 	struct chunk ch;
 	size_t nw = (size_t)sys->n_waves;
 	/* n1 / n2 of each fast step at each wavelength, once for all the chunks
-	 * (per chunk, the divisions were a fifth of a camera batch's trace) */
+	 * rather than once per chunk */
 	double *mu = pz_malloc((size_t)path->n * nw * sizeof *mu);   /* NULL: the general way */
 	for (int k = 0; mu && k < path->n; k++) {
 		const struct pz_path_step *st = &path->step[k];

@@ -512,13 +512,18 @@ static void trace_range(const struct pz_trace_sys *sys, const struct pz_ray_path
 {
 	struct chunk ch;
 	size_t nw = (size_t)sys->n_waves;
-	/* n1 / n2 of each fast step at each wavelength, once for all the chunks
-	 * rather than once per chunk */
+	/* n1 / n2 of each fast step at the wavelengths the rays carry (w0 .. w1:
+	 * one for a single photon through the camera), once for all the chunks */
+	size_t w0 = nw, w1 = 0;
+	for (size_t r = lo; r < hi; r++) {
+		w0 = (size_t)b->wave[r] < w0 ? (size_t)b->wave[r] : w0;
+		w1 = (size_t)b->wave[r] > w1 ? (size_t)b->wave[r] : w1;
+	}
 	double *mu = pz_malloc((size_t)path->n * nw * sizeof *mu);   /* NULL: the general way */
 	for (int k = 0; mu && k < path->n; k++) {
 		const struct pz_path_step *st = &path->step[k];
 		if (fast_step(sys, st))
-			for (size_t j = 0; j < nw; j++)
+			for (size_t j = w0; j <= w1 && j < nw; j++)
 				mu[(size_t)k * nw + j] = sys->n_eff[(size_t)st->row_in * nw + j] /
 				                         sys->n_eff[(size_t)st->row_out * nw + j];
 	}

@@ -813,7 +813,7 @@ double pz_spectrum_sample_wave(double u, double *pdf_per_um)
 	/* cdf[lo] <= u < cdf[hi], from the guide: cdf[guide[g]] <= g / G <= u and
 	 * cdf[guide[g + 1] + 1] > (g + 1) / G > u */
 	int g = (int)(u * WAVE_GUIDE);
-	int lo = wave_guide[g], hi = g + 1 < WAVE_GUIDE ? wave_guide[g + 1] + 1 : WAVE_BINS;
+	int lo = wave_guide[g], hi = wave_guide[g + 1] + 1;   /* g < WAVE_GUIDE: u < 1 */
 	while (hi - lo > 1) {
 		int mid = (lo + hi) / 2;
 		if (wave_cdf[mid] <= u)

@@ -717,10 +717,17 @@ double pz_ies_intensity(const struct pz_ies *ies, double theta_deg, double phi_d
 	int nv = ies->n_v;
 	if (!(theta_deg >= ies->v_deg[0] - ANGLE_EPS) || !(theta_deg <= ies->v_deg[nv - 1] + ANGLE_EPS))
 		return 0.0;
-	double p = phi_deg >= 0.0 && phi_deg < 360.0 ? phi_deg : wrap360(phi_deg);
-	int j = interval(ies->p_deg, ies->n_p, p);
-	double s = (p - ies->p_deg[j]) / (ies->p_deg[j + 1] - ies->p_deg[j]);
-	const double *g0 = ies->grid + (size_t)j * (size_t)nv, *g1 = g0 + nv;
+	/* a rotational table's two planes (0 and 360) are the same: no horizontal
+	 * search, the second plane's weight s 0 */
+	const double *g0 = ies->grid, *g1 = g0;
+	double s = 0.0;
+	if (ies->symmetry != PZ_IES_ROTATIONAL) {
+		double p = phi_deg >= 0.0 && phi_deg < 360.0 ? phi_deg : wrap360(phi_deg);
+		int j = interval(ies->p_deg, ies->n_p, p);
+		s = (p - ies->p_deg[j]) / (ies->p_deg[j + 1] - ies->p_deg[j]);
+		g0 = ies->grid + (size_t)j * (size_t)nv;
+		g1 = g0 + nv;
+	}
 	if (nv == 1)
 		return (1 - s) * g0[0] + s * g1[0];
 	int i = interval_on(ies->v_deg, nv, ies->v_step, theta_deg);
@@ -759,20 +766,7 @@ double pz_ies_intensity_dir(const struct pz_ies *ies, const double dir[3])
 
 double pz_ies_intensity_nadir_cos(const struct pz_ies *ies, double c)
 {
-	double theta_deg = acos(fmin(fmax(c, -1.0), 1.0)) / DEG;
-	if (ies->symmetry != PZ_IES_ROTATIONAL)
-		return pz_ies_intensity(ies, theta_deg, 0.0);
-	/* pz_ies_intensity at phi = 0, whose weight s of the second plane is 0 */
-	int nv = ies->n_v;
-	if (!(theta_deg >= ies->v_deg[0] - ANGLE_EPS) || !(theta_deg <= ies->v_deg[nv - 1] + ANGLE_EPS))
-		return 0.0;
-	const double *g0 = ies->grid;
-	if (nv == 1)
-		return g0[0];
-	int i = interval_on(ies->v_deg, nv, ies->v_step, theta_deg);
-	double t = (theta_deg - ies->v_deg[i]) / (ies->v_deg[i + 1] - ies->v_deg[i]);
-	t = fmin(fmax(t, 0), 1);
-	return (1 - t) * g0[i] + t * g0[i + 1];
+	return pz_ies_intensity(ies, acos(fmin(fmax(c, -1.0), 1.0)) / DEG, 0.0);
 }
 
 double pz_ies_flux(const struct pz_ies *ies)

@@ -105,9 +105,10 @@ void pz_ies_free(struct pz_ies *ies);
 double pz_ies_intensity(const struct pz_ies *ies, double theta_deg, double phi_deg);
 /* The same toward a unit direction of the luminaire frame. */
 double pz_ies_intensity_dir(const struct pz_ies *ies, const double dir[3]);
-/* The same toward the direction at cosine c (|c| <= 1) from the nadir: for a
- * rotational table, pz_ies_intensity_dir of a unit direction of that cosine
- * with no work on the horizontal angle (the renderer's next-event estimate). */
+/* The same toward the direction at cosine c (|c| <= 1) from the nadir, in the
+ * C0 plane: for a rotational table, pz_ies_intensity_dir of any unit direction
+ * of that cosine, without its horizontal angle (the renderer's next-event
+ * estimate). */
 double pz_ies_intensity_nadir_cos(const struct pz_ies *ies, double c);
 
 /* Total luminous flux (lm): the integral of pz_ies_intensity over the sphere,

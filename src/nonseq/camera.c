@@ -366,10 +366,10 @@ static int bound_exit_pupil(struct pz_camera *c)
 ** edge to cw / 2^EDGE_STEPS, cw the column width). A row's span runs from the
 ** leftmost to the rightmost edge of its two lines, grown by cw / 16: a convex
 ** pupil's edge bulges past both lines by at most h^2 / (8 r) (row height h,
-** edge radius of curvature r), about 1% of that margin here. A row whose
-** lines see no ray takes a neighbour's span (a sliver of the pupil between
-** two lines). The rest of the box, a third of it at the field's edge where the
-** pupil is a cat's eye, is not sampled. Measured on the room's lens (random
+** edge radius of curvature r), about 1% of that margin here (computed, for
+** the room's lens). A row whose lines see no ray takes a neighbour's span (a
+** sliver of the pupil between two lines). The rest of the box, a third of it
+** at the field's edge where the pupil is a cat's eye, is not sampled. Measured on the room's lens (random
 ** sensor points and pupil numbers), the share of the sampled rays that get
 ** through: 89% with 32 rows and a column as margin, 96% with these rows; the
 ** rays lost at a row's ends are noise: the room's direct image at 64 samples

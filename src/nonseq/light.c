@@ -29,6 +29,13 @@ static void axis_of(const struct pz_light *l, int k, double v[3])
 	v[2] = l->rot[6 + k];
 }
 
+/* The local z (along the axis) of the world vector v: to_local's third
+ * component alone. */
+static double axis_z(const struct pz_light *l, const double v[3])
+{
+	return l->rot[2] * v[0] + l->rot[5] * v[1] + l->rot[8] * v[2];
+}
+
 /* World direction to local (R^T v) and back (R v). */
 static void to_local(const struct pz_light *l, const double v[3], double o[3])
 {
@@ -139,6 +146,18 @@ static void oct_decode(double u, double v, double d[3])
 	d[2] = z / n;
 }
 
+/* The pick table's floor (light.h) under its n values, peak their largest: a
+ * lamp whose light all falls between the table's sample directions still has
+ * flux, and its mean intensity stands in for the peak. */
+static void pick_table_floor(struct pz_light *l, int n, double peak)
+{
+	if (!(peak > 0.0))
+		peak = l->gonio.flux_lm / (4.0 * M_PI);
+	double floor_cd = PZ_LIGHT_PICK_FLOOR * peak;
+	for (int k = 0; k < n; k++)
+		l->pick_cd[k] = fmax(l->pick_cd[k], floor_cd);
+}
+
 /* The gonio pick table (light.h): the distribution on the (N SUB + 1)^2
  * lattice of the square, each cell the largest of its (SUB + 1)^2 lattice
  * points, then the floor. 0, or -1 out of memory. */
@@ -172,13 +191,7 @@ static int build_pick_table(struct pz_light *l)
 			peak = fmax(peak, m);
 		}
 	pz_free(lat);
-	/* a lamp whose light all falls between the lattice points still has flux:
-	 * its mean intensity stands in for the peak */
-	if (!(peak > 0.0))
-		peak = g->flux_lm / (4.0 * M_PI);
-	double floor_cd = PZ_LIGHT_PICK_FLOOR * peak;
-	for (int k = 0; k < N * N; k++)
-		l->pick_cd[k] = fmax(l->pick_cd[k], floor_cd);
+	pick_table_floor(l, N * N, peak);
 	return 0;
 }
 
@@ -204,10 +217,7 @@ static int build_pick_table_z(struct pz_light *l)
 		l->pick_cd[k] = m;
 		peak = fmax(peak, m);
 	}
-	if (!(peak > 0.0))
-		peak = g->flux_lm / (4.0 * M_PI);
-	for (int k = 0; k < N; k++)
-		l->pick_cd[k] = fmax(l->pick_cd[k], PZ_LIGHT_PICK_FLOOR * peak);
+	pick_table_floor(l, N, peak);
 	return 0;
 }
 
@@ -400,11 +410,8 @@ static double delta_intensity(const struct pz_light *l, const double w[3])
 		return l->i_v * spot_falloff(l, pz_dot3(w, ax));
 	}
 	case PZ_LIGHT_GONIO: {
-		if (l->gonio.rotational && l->gonio.intensity_z) {
-			/* to_local's z alone */
-			double z = l->rot[2] * w[0] + l->rot[5] * w[1] + l->rot[8] * w[2];
-			return l->i_v * l->gonio.intensity_z(l->gonio.ctx, z);
-		}
+		if (l->gonio.intensity_z)
+			return l->i_v * l->gonio.intensity_z(l->gonio.ctx, axis_z(l, w));
 		double loc[3];
 		to_local(l, w, loc);
 		return l->i_v * l->gonio.intensity(l->gonio.ctx, loc);
@@ -630,9 +637,7 @@ static inline double pick_weight(const struct pz_light *l, const double point[3]
 	double back[3] = { -d[0], -d[1], -d[2] };   /* light -> point, length dist */
 	if (l->kind == PZ_LIGHT_GONIO) {
 		if (l->gonio.rotational) {
-			/* local z: the third column of rot (the axis) */
-			double z = (l->rot[2] * back[0] + l->rot[5] * back[1] + l->rot[8] * back[2]) * inv;
-			return l->i_v * pick_table_z_cd(l, z) * g;
+			return l->i_v * pick_table_z_cd(l, axis_z(l, back) * inv) * g;
 		}
 		double loc[3];
 		to_local(l, back, loc);   /* the octahedral map needs no unit vector */

@@ -528,12 +528,8 @@ void pz_path_trace(const struct pz_world *w, const double o[3], const double d[3
 /* The stratified number k of vertex v (v < 0 or none: a random one). */
 static double qmc_u(const struct pz_path_qmc *qmc, int v, int k, struct pz_path_rng *rng)
 {
-	/* after the first vertex only the roulette is stratified (path_qmc.h) */
-	if (qmc && v >= 0 && (v == 0 || k == PZ_QMC_ROULETTE)) {
-		double u = pz_path_qmc_number(qmc, v, k);
-		if (u >= 0.0 && u < 1.0)
-			return u;
-	}
+	if (qmc && pz_path_qmc_stratified(qmc, v, k))
+		return pz_path_qmc_number(qmc, v, k);
 	return pz_path_rand(rng);
 }
 

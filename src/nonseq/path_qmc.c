@@ -67,8 +67,8 @@ static uint32_t sobol2(uint32_t i)
 	       sobol2_byte[2][i >> 16 & 0xff] ^ sobol2_byte[3][i >> 24];
 }
 
-/* Per vertex PZ_QMC_SEEDS_PER_VERTEX seeds: per group an index shuffle, per dimension a scramble.
- * For dimension k: the seed of its group's shuffle, of its own scramble, and
+/* Per vertex PZ_QMC_SEEDS_PER_VERTEX seeds: per group an index shuffle, per
+ * dimension a scramble. For dimension k: the seed of its group's shuffle, of its own scramble, and
  * whether it is a pair's second number (Sobol) rather than the first (the
  * radical inverse). */
 static const unsigned char shuffle_seed[PZ_QMC_N] = { 0, 2, 2, 5, 7, 7, 10 };
@@ -107,7 +107,8 @@ static uint32_t seed_of(const struct pz_path_qmc *q, int v, int j)
 {
 	if (v == 0)
 		return q->seed[j];
-	bool shuffle = j == shuffle_seed[PZ_QMC_ROULETTE], scramble = j == scramble_seed[PZ_QMC_ROULETTE];
+	bool shuffle = j == shuffle_seed[PZ_QMC_ROULETTE];
+	bool scramble = j == scramble_seed[PZ_QMC_ROULETTE];
 	if (v < PZ_QMC_CACHED_VERTS && (shuffle || scramble))
 		return q->seed[roulette_slot(v, scramble)];
 	return hashed_seed(q->key, v, j);
@@ -115,8 +116,7 @@ static uint32_t seed_of(const struct pz_path_qmc *q, int v, int j)
 
 double pz_path_qmc_number(const struct pz_path_qmc *q, int v, int k)
 {
-	if (v < 0 || k < 0 || k >= PZ_QMC_N || (q->light_only && (v > 0 || k != PZ_QMC_LIGHT)) ||
-	    (v > 0 && k != PZ_QMC_ROULETTE))
+	if (!pz_path_qmc_stratified(q, v, k))
 		return NAN;
 	uint32_t i = owen(q->index, seed_of(q, v, shuffle_seed[k]));
 	/* owen(reverse_bits(i)) with its two inner reversals cancelled */
@@ -124,4 +124,3 @@ double pz_path_qmc_number(const struct pz_path_qmc *q, int v, int k)
 	                       : reverse_bits(lk_hash(i, seed_of(q, v, scramble_seed[k])));
 	return (double)x * (1.0 / 4294967296.0);
 }
-

@@ -57,8 +57,21 @@ struct pz_path_qmc {
  * and seeds; index 0, light_only false. */
 void pz_path_qmc_pixel(struct pz_path_qmc *q, uint64_t seed, uint64_t pixel);
 
-/* Number k (PZ_QMC_*) of scene vertex v (0: the first) of the path, in [0, 1),
- * or NAN where light_only leaves it to a random number. */
+/* Whether number k (PZ_QMC_*) of scene vertex v (0: the first) is
+ * stratified: every number of the first vertex, the roulette of the later
+ * ones; with light_only the first vertex's light choice alone. Inline: the
+ * path asks it of seven numbers a vertex. */
+static inline bool pz_path_qmc_stratified(const struct pz_path_qmc *q, int v, int k)
+{
+	if (v < 0 || k < 0 || k >= PZ_QMC_N)
+		return false;
+	if (q->light_only)
+		return v == 0 && k == PZ_QMC_LIGHT;
+	return v == 0 || k == PZ_QMC_ROULETTE;
+}
+
+/* Number k of scene vertex v of the path, in [0, 1), or NAN where it is not
+ * stratified (a random number takes its place). */
 double pz_path_qmc_number(const struct pz_path_qmc *q, int v, int k);
 
 #endif

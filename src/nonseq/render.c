@@ -191,6 +191,12 @@ static double sensor_nee(const struct pz_world *w, const double p[3], double wav
 	return g;
 }
 
+/* Wavelengths a sample carries (render.wavelengths, 1 .. PZ_PATH_MAXW). */
+static int sample_waves(const struct pz_world *w)
+{
+	return w->hero_waves < 1 ? 1 : w->hero_waves > PZ_PATH_MAXW ? PZ_PATH_MAXW : w->hero_waves;
+}
+
 /* A tile's buffers for one batch of its pixels (run_tile). */
 struct tile_buf {
 	double *x, *y, (*u)[2], *wave, *ipdf;
@@ -215,7 +221,7 @@ static int run_pixels(struct ctx *c, struct tile_buf *tb, int j0, size_t p0, siz
                       struct pz_path_stats *st)
 {
 	const struct pz_world *w = &c->wv;
-	int nw = w->hero_waves < 1 ? 1 : w->hero_waves > PZ_PATH_MAXW ? PZ_PATH_MAXW : w->hero_waves;
+	int nw = sample_waves(w);
 	bool disp = w->model != PZ_MODEL_IDEAL;
 	int nr = disp ? nw : 1;                  /* camera rays per sample */
 	double *x = tb->x, *y = tb->y, (*u)[2] = tb->u, *wave = tb->wave, *ipdf = tb->ipdf;
@@ -329,7 +335,7 @@ static void run_tile(struct ctx *c, int tile)
 {
 	const struct pz_world *w = &c->wv;
 	int j0 = tile * TILE_ROWS, j1 = j0 + TILE_ROWS < c->ny ? j0 + TILE_ROWS : c->ny;
-	int nw = w->hero_waves < 1 ? 1 : w->hero_waves > PZ_PATH_MAXW ? PZ_PATH_MAXW : w->hero_waves;
+	int nw = sample_waves(w);
 	int nr = w->model != PZ_MODEL_IDEAL ? nw : 1;
 	size_t tile_pix = (size_t)(j1 - j0) * (size_t)c->nx, per_pix = (size_t)c->ns * (size_t)nr;
 	size_t bpix = per_pix < BATCH_RAYS ? BATCH_RAYS / per_pix : 1;

@@ -318,8 +318,8 @@ Test(light, gonio)
 ** a distribution peaking at the nadir (the cosine one above) has its peak in
 ** the nadir's cell, which the lattice holds (a corner of the octahedral map),
 ** so 2 m below gives exactly I0 / 4 (also on a face turned to the lamp);
-** straight behind the lamp, where no cell has light, the floor, 1e-3 I0 / 4. Area lights and the lamp's own position
-** weigh 0.
+** straight behind the lamp, where no cell has light, the floor, 1e-3 I0 / 4.
+** Area lights and the lamp's own position weigh 0.
 */
 Test(light, pick_weight)
 {
